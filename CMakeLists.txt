@@ -1,0 +1,80 @@
+cmake_minimum_required(VERSION 3.18)
+
+# The version is written once, in pyproject.toml; the C++ build reads it from there.
+file(STRINGS "${CMAKE_CURRENT_SOURCE_DIR}/pyproject.toml" _version_line REGEX "^version *= *\"[0-9.]+\"")
+string(REGEX REPLACE "^version *= *\"([0-9.]+)\".*" "\\1" BIPEDPBC_VERSION "${_version_line}")
+project(bipedpbc VERSION ${BIPEDPBC_VERSION} LANGUAGES CXX)
+
+option(BIPEDPBC_BUILD_PYTHON "Build the pybind11 extension bipedpbc._core" OFF)
+option(BIPEDPBC_BUILD_FMU "Build the FMI 2.0 co-simulation unit" OFF)
+option(BIPEDPBC_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(BIPEDPBC_BUILD_BENCHMARKS "Build the C++ benchmarks" OFF)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(SUNDIALS REQUIRED COMPONENTS cvode nvecserial)
+find_package(nlohmann_json 3.2 REQUIRED)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/bipedpbc/version.hpp @ONLY)
+
+add_library(bipedpbc STATIC
+  cpp/src/parameters.cpp
+  cpp/src/model.cpp
+  cpp/src/hamiltonian.cpp
+  cpp/src/ode.cpp
+)
+add_library(bipedpbc::bipedpbc ALIAS bipedpbc)
+target_include_directories(bipedpbc PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(bipedpbc
+  PUBLIC Eigen3::Eigen
+  PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared nlohmann_json::nlohmann_json)
+target_compile_options(bipedpbc PRIVATE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -fno-math-errno>)
+
+# Eigen's run-time allocation check, for the no-allocation tests. In-tree builds only: an
+# installed package's consumers never see the macro (and the check costs one branch).
+option(BIPEDPBC_MALLOC_GUARD "Compile in Eigen's malloc guard (EIGEN_RUNTIME_NO_MALLOC)" ${BIPEDPBC_BUILD_TESTS})
+if(BIPEDPBC_MALLOC_GUARD)
+  target_compile_definitions(bipedpbc PUBLIC $<BUILD_INTERFACE:EIGEN_RUNTIME_NO_MALLOC>)
+endif()
+
+# ---- install and export: find_package(bipedpbc) -> bipedpbc::bipedpbc --------------------
+install(TARGETS bipedpbc EXPORT bipedpbcTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT cpp
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY cpp/include/bipedpbc DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT cpp)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/bipedpbc/version.hpp
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/bipedpbc COMPONENT cpp)
+set(BIPEDPBC_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/bipedpbc)
+install(EXPORT bipedpbcTargets NAMESPACE bipedpbc:: DESTINATION ${BIPEDPBC_CMAKE_DIR} COMPONENT cpp)
+configure_package_config_file(cmake/bipedpbcConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/bipedpbcConfig.cmake INSTALL_DESTINATION ${BIPEDPBC_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/bipedpbcConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/bipedpbcConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/bipedpbcConfigVersion.cmake
+  DESTINATION ${BIPEDPBC_CMAKE_DIR} COMPONENT cpp)
+
+if(BIPEDPBC_BUILD_PYTHON)
+  add_subdirectory(python/bindings)
+endif()
+if(BIPEDPBC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests/cpp)
+endif()
+if(BIPEDPBC_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

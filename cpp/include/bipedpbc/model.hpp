@@ -1,0 +1,110 @@
+#pragma once
+// The planar five-link biped in single support (stance foot pinned at the origin).
+//
+// Coordinates (docs/conventions.md has the figure): q = (q1, q2, q3, q4, q5),
+//   q1, q2  hip angles of the stance / swing femur relative to the torso (flexion positive:
+//           the knee moves forward of the torso line),
+//   q3, q4  knee angles of the stance / swing leg (flexion positive; > 0 is the physical bend),
+//   q5      absolute torso angle from the upward vertical, positive leaning forward (+x).
+// Every link's absolute angle phi (the direction from its lower to its upper end, from the
+// upward vertical, positive toward +x) is linear in q: phi = A q, with
+//   phi_stance_tibia = q5 - q1 + q3, phi_stance_femur = q5 - q1, phi_torso = q5,
+//   phi_swing_femur  = q5 - q2,      phi_swing_tibia  = q5 - q2 + q4.
+// Swing phase: M(q_a) ddq + C(q, dq) dq + G(q) = B u, B = [I4; 0].
+#include <array>
+
+#include "bipedpbc/errors.hpp"
+#include "bipedpbc/parameters.hpp"
+#include "bipedpbc/types.hpp"
+
+namespace bipedpbc {
+
+/// Named points of the robot, (x, z) with the stance foot at the origin.
+struct Points {
+  Vec2 stance_foot, stance_knee, hip, torso_top, swing_knee, swing_foot;
+};
+
+/// Result of the rigid impact of the swing foot, after relabelling (old swing leg = new stance).
+struct ImpactResult {
+  Vec5 q_plus;             ///< relabelled configuration (5)
+  Vec5 dq_plus;            ///< relabelled velocities right after the impact (5)
+  Vec2 impulse;            ///< ground impulse on the striking foot (tangential x, normal z), N s
+  Vec2 liftoff_velocity;   ///< velocity of the old stance foot right after the impact (x, z), m/s
+  Status status = Status::kOk;
+};
+
+class Model {
+ public:
+  /// Validates the parameters (throws Error naming the bad field).
+  explicit Model(const Parameters& parameters = Parameters::rabbit());
+
+  static Model rabbit() { return Model(Parameters::rabbit()); }
+  const Parameters& parameters() const noexcept { return params_; }
+  /// The constant matrix A of phi = A q (rows: stance tibia, stance femur, torso, swing femur,
+  /// swing tibia).
+  const Mat5& angle_map() const noexcept { return A_; }
+
+  // ---- kinematics ------------------------------------------------------------------------
+  Vec5 absolute_angles(const Vec5& q) const noexcept { return A_ * q; }
+  Points points(const Vec5& q) const noexcept;
+  Vec2 hip(const Vec5& q) const noexcept;
+  Vec2 swing_foot(const Vec5& q) const noexcept;
+  /// d(swing foot position)/dq (2x5); the foot velocity is J dq.
+  Mat25 swing_foot_jacobian(const Vec5& q) const noexcept;
+  Vec2 swing_foot_velocity(const Vec5& q, const Vec5& dq) const noexcept;
+  Vec2 center_of_mass(const Vec5& q) const noexcept;
+  Mat25 center_of_mass_jacobian(const Vec5& q) const noexcept;
+  /// theta(q): angle from the upward vertical to the line stance foot -> hip, positive when the
+  /// hip is ahead (+x) of the stance foot. theta = q5 + beta(q1, q3), so d theta/d q5 = 1.
+  double theta(const Vec5& q) const noexcept;
+  Vec5 theta_gradient(const Vec5& q) const noexcept;
+
+  // ---- dynamics --------------------------------------------------------------------------
+  /// M(q_a) (5x5), symmetric positive definite; independent of q5.
+  Mat5 mass_matrix(const Vec5& q) const noexcept;
+  /// dM/dq_i for i = 1..4 (dM/dq5 = 0), in dM[0..3].
+  void mass_matrix_partials(const Vec5& q, std::array<Mat5, 4>& dM) const noexcept;
+  /// Coriolis/centrifugal matrix C(q, dq) (5x5) with dM/dt - 2C skew-symmetric.
+  Mat5 coriolis_matrix(const Vec5& q, const Vec5& dq) const noexcept;
+  /// C(q, dq) dq (5), cheaper than forming C.
+  Vec5 coriolis_vector(const Vec5& q, const Vec5& dq) const noexcept;
+  /// G(q) = dV/dq (5).
+  Vec5 gravity_vector(const Vec5& q) const noexcept;
+  double kinetic_energy(const Vec5& q, const Vec5& dq) const noexcept;
+  double potential_energy(const Vec5& q) const noexcept;
+  double energy(const Vec5& q, const Vec5& dq) const noexcept {
+    return kinetic_energy(q, dq) + potential_energy(q);
+  }
+  /// Angular momentum about the stance foot, positive in the sense of increasing q5 (toward +x):
+  /// sigma = (M dq)_5, since q5 rotates the whole robot rigidly about the foot.
+  double angular_momentum(const Vec5& q, const Vec5& dq) const noexcept;
+  /// ddq from M ddq = B u - C dq - G. Returns kNotPositiveDefinite if M cannot be factored.
+  Status forward_dynamics(const Vec5& q, const Vec5& dq, const Vec4& u, Vec5& ddq) const noexcept;
+
+  // ---- impact ----------------------------------------------------------------------------
+  /// Rigid impact of the swing foot at (q, dq): the striking foot sticks, the old stance foot is
+  /// released; the result is relabelled. Validity data (impulse, lift-off velocity) is returned
+  /// for the caller to judge; status is kNotFinite if the impact system is singular.
+  ImpactResult impact(const Vec5& q, const Vec5& dq) const noexcept;
+  /// Relabelling: swap the legs (q1 <-> q2, q3 <-> q4), keep q5. Involutive.
+  static Vec5 relabel(const Vec5& q) noexcept;
+
+ private:
+  struct Trig {
+    Vec5 s, c;  // sin and cos of the absolute angles phi
+  };
+  Trig trig(const Vec5& q) const noexcept;
+  Mat25 point_jacobian(const Vec5& coeff, const Trig& t) const noexcept;
+  Vec2 point_position(const Vec5& coeff, const Trig& t) const noexcept;
+
+  Parameters params_;
+  Mat5 A_;        // phi = A q
+  Mat5 D_;        // M_phi = D o cos(phi_j - phi_k) + diag(I)
+  Vec5 I_;        // link inertias about their CoM, in phi order
+  Vec5 b_;        // V = g * sum_k b_k cos(phi_k)
+  Vec5 rotor_;    // reflected rotor inertia on the joints (diagonal of M)
+  // Coefficients of the named points: position = sum_k coeff_k (sin phi_k, cos phi_k).
+  Vec5 knee1_, hip_, top_, knee2_, foot2_;
+};
+
+}  // namespace bipedpbc

@@ -1,0 +1,73 @@
+#pragma once
+// A thin RAII wrapper of SUNDIALS CVODE for x' = f(t, x) with optional root functions g(t, x).
+// Everything is allocated at construction; reset() and advance() allocate nothing, never throw
+// and report CVODE's outcome as a Status plus its raw flag.
+#include "bipedpbc/errors.hpp"
+
+namespace bipedpbc {
+
+/// f(t, x, dx, user): write dx = f(t, x). Return 0 on success, > 0 for a recoverable failure
+/// (CVODE retries with a smaller step), < 0 to stop the integration.
+using OdeRhs = int (*)(double t, const double* x, double* dx, void* user) noexcept;
+/// g(t, x, out, user): write the root functions out[0..n_roots-1]. Same return convention.
+using OdeRoots = int (*)(double t, const double* x, double* out, void* user) noexcept;
+
+struct OdeOptions {
+  enum class Method { kAdams, kBdf };
+  Method method = Method::kAdams;  ///< Adams + fixed-point iteration (non-stiff), or BDF + dense Newton
+  double rtol = 1e-10;
+  double atol = 1e-10;
+  long max_steps = 100000;         ///< internal steps per advance() call
+  double max_step = 0.0;           ///< 0: no limit
+};
+
+class OdeSolver {
+ public:
+  /// Throws Error if CVODE cannot be set up (bad sizes or tolerances).
+  OdeSolver(int n, OdeRhs rhs, void* user, const OdeOptions& options = {}, int n_roots = 0,
+            OdeRoots roots = nullptr);
+  ~OdeSolver();
+  OdeSolver(const OdeSolver&) = delete;
+  OdeSolver& operator=(const OdeSolver&) = delete;
+
+  /// Restarts the integration at (t0, x0) (multistep history is dropped).
+  Status reset(double t0, const double* x0) noexcept;
+  /// Root directions: +1 only rising, -1 only falling, 0 both (default).
+  Status set_root_direction(const int* directions) noexcept;
+
+  struct Result {
+    Status status = Status::kOk;
+    int flag = 0;          ///< CVODE's return flag (0 success, 2 root found, < 0 failure)
+    double t = 0.0;        ///< time reached
+    bool root = false;     ///< stopped at a root of g
+    int roots_found[8] = {0};  ///< CVodeGetRootInfo for the first 8 root functions
+  };
+  /// Integrates towards t_out without stepping past it; x receives the state at the time reached.
+  Result advance(double t_out, double* x) noexcept;
+
+  /// Cumulative counters since construction.
+  long steps() const noexcept;
+  long rhs_evaluations() const noexcept;
+  /// The last message CVODE reported (empty if none).
+  const char* last_message() const noexcept { return message_; }
+
+  int size() const noexcept { return n_; }
+
+ private:
+  void release() noexcept;
+  int n_;
+  int n_roots_;
+  OdeRhs rhs_;
+  OdeRoots roots_;
+  void* user_;
+  void* ctx_ = nullptr;   // SUNContext
+  void* mem_ = nullptr;   // CVODE memory
+  void* y_ = nullptr;     // N_Vector
+  void* nls_ = nullptr;   // SUNNonlinearSolver
+  void* A_ = nullptr;     // SUNMatrix (BDF)
+  void* ls_ = nullptr;    // SUNLinearSolver (BDF)
+  char message_[256] = {0};
+  friend struct OdeCallbacks;
+};
+
+}  // namespace bipedpbc

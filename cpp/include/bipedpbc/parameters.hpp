@@ -1,0 +1,42 @@
+#pragma once
+// Physical parameters of a planar five-link biped with point feet: a torso and two identical
+// legs (femur + tibia). RABBIT (Chevallereau et al. 2003) is the default set.
+#include <string>
+
+namespace bipedpbc {
+
+/// One rigid link. `com` is the distance from the link's proximal joint to its centre of mass:
+/// hip -> CoM for the torso (upward) and the femur (downward); knee -> CoM for the tibia.
+struct Link {
+  double mass = 0;     ///< kg, > 0
+  double length = 0;   ///< m, > 0
+  double com = 0;      ///< m, in [0, length]
+  double inertia = 0;  ///< kg m^2 about the CoM, >= 0
+};
+
+struct Parameters {
+  Link torso{12.0, 0.625, 0.24, 1.33};
+  Link femur{6.8, 0.4, 0.11, 0.47};
+  Link tibia{3.2, 0.4, 0.24, 0.20};
+  double gravity = 9.81;        ///< m/s^2, >= 0
+  double rotor_inertia = 0.0;   ///< kg m^2 of each joint rotor (0: rotors ignored, the default)
+  double gear_ratio = 50.0;     ///< reflected rotor inertia = rotor_inertia * gear_ratio^2
+
+  /// RABBIT's parameters (the defaults above).
+  static Parameters rabbit() { return Parameters{}; }
+
+  /// Throws Error naming the first invalid field (non-positive mass or length, CoM outside the
+  /// link, negative inertia, non-finite value, ...).
+  void validate() const;
+
+  double total_mass() const { return torso.mass + 2 * (femur.mass + tibia.mass); }
+
+  /// Reads a parameter file (JSON, format "bipedpbc-parameters" version 1; see docs/files.md).
+  /// Throws Error on an unreadable, malformed or invalid file.
+  static Parameters load(const std::string& path);
+  static Parameters from_json(const std::string& text);
+  std::string to_json() const;
+  void save(const std::string& path) const;
+};
+
+}  // namespace bipedpbc

@@ -1,0 +1,136 @@
+#include "bipedpbc/ode.hpp"
+
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
+
+#include <cstdio>
+#include <cstring>
+
+namespace bipedpbc {
+
+struct OdeCallbacks {
+  static int rhs(realtype t, N_Vector y, N_Vector ydot, void* data) {
+    auto* self = static_cast<OdeSolver*>(data);
+    return self->rhs_(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot), self->user_);
+  }
+  static int roots(realtype t, N_Vector y, realtype* g, void* data) {
+    auto* self = static_cast<OdeSolver*>(data);
+    return self->roots_(t, N_VGetArrayPointer(y), g, self->user_);
+  }
+  // Keep CVODE's messages instead of printing them: the caller reports through Status.
+  static void error(int, const char* module, const char* function, char* msg, void* data) {
+    auto* self = static_cast<OdeSolver*>(data);
+    std::snprintf(self->message_, sizeof self->message_, "%s %s: %s", module, function, msg);
+  }
+};
+
+OdeSolver::OdeSolver(int n, OdeRhs rhs, void* user, const OdeOptions& options, int n_roots,
+                     OdeRoots roots)
+    : n_(n), n_roots_(n_roots), rhs_(rhs), roots_(roots), user_(user) {
+  if (n <= 0) throw Error("OdeSolver: the state size must be positive");
+  if (rhs == nullptr) throw Error("OdeSolver: no right-hand side");
+  if (n_roots < 0 || (n_roots > 0 && roots == nullptr))
+    throw Error("OdeSolver: root functions requested but none given");
+  if (!(options.rtol > 0) || !(options.atol > 0))
+    throw Error("OdeSolver: tolerances must be positive");
+  SUNContext ctx = nullptr;
+  if (SUNContext_Create(nullptr, &ctx) != 0) throw Error("OdeSolver: SUNContext_Create failed");
+  ctx_ = ctx;
+  N_Vector y = N_VNew_Serial(n, ctx);
+  y_ = y;
+  N_VConst(0.0, y);
+  const bool adams = options.method == OdeOptions::Method::kAdams;
+  void* mem = CVodeCreate(adams ? CV_ADAMS : CV_BDF, ctx);
+  mem_ = mem;
+  auto check = [this](int flag, const char* what) {
+    if (flag < 0) {
+      release();
+      throw Error(std::string("OdeSolver: ") + what + " failed (CVODE flag " +
+                  std::to_string(flag) + ")");
+    }
+  };
+  if (y == nullptr || mem == nullptr) check(-1, "allocation");
+  check(CVodeSetErrHandlerFn(mem, &OdeCallbacks::error, this), "CVodeSetErrHandlerFn");
+  check(CVodeInit(mem, &OdeCallbacks::rhs, 0.0, y), "CVodeInit");
+  check(CVodeSetUserData(mem, this), "CVodeSetUserData");
+  check(CVodeSStolerances(mem, options.rtol, options.atol), "CVodeSStolerances");
+  check(CVodeSetMaxNumSteps(mem, options.max_steps), "CVodeSetMaxNumSteps");
+  if (options.max_step > 0) check(CVodeSetMaxStep(mem, options.max_step), "CVodeSetMaxStep");
+  if (adams) {
+    SUNNonlinearSolver nls = SUNNonlinSol_FixedPoint(y, 0, ctx);
+    nls_ = nls;
+    check(CVodeSetNonlinearSolver(mem, nls), "CVodeSetNonlinearSolver");
+  } else {
+    SUNMatrix A = SUNDenseMatrix(n, n, ctx);
+    A_ = A;
+    SUNLinearSolver ls = SUNLinSol_Dense(y, A, ctx);
+    ls_ = ls;
+    check(CVodeSetLinearSolver(mem, ls, A), "CVodeSetLinearSolver");
+  }
+  if (n_roots > 0) check(CVodeRootInit(mem, n_roots, &OdeCallbacks::roots), "CVodeRootInit");
+}
+
+OdeSolver::~OdeSolver() { release(); }
+
+void OdeSolver::release() noexcept {
+  if (mem_ != nullptr) CVodeFree(&mem_);
+  if (nls_ != nullptr) SUNNonlinSolFree(static_cast<SUNNonlinearSolver>(nls_));
+  if (ls_ != nullptr) SUNLinSolFree(static_cast<SUNLinearSolver>(ls_));
+  if (A_ != nullptr) SUNMatDestroy(static_cast<SUNMatrix>(A_));
+  if (y_ != nullptr) N_VDestroy(static_cast<N_Vector>(y_));
+  if (ctx_ != nullptr) {
+    SUNContext ctx = static_cast<SUNContext>(ctx_);
+    SUNContext_Free(&ctx);
+  }
+  mem_ = nls_ = ls_ = A_ = y_ = ctx_ = nullptr;
+}
+
+Status OdeSolver::reset(double t0, const double* x0) noexcept {
+  N_Vector y = static_cast<N_Vector>(y_);
+  std::memcpy(N_VGetArrayPointer(y), x0, sizeof(double) * n_);
+  message_[0] = '\0';
+  return CVodeReInit(mem_, t0, y) == CV_SUCCESS ? Status::kOk : Status::kSolverFailure;
+}
+
+Status OdeSolver::set_root_direction(const int* directions) noexcept {
+  int dir[8];
+  for (int i = 0; i < n_roots_ && i < 8; ++i) dir[i] = directions[i];
+  return CVodeSetRootDirection(mem_, dir) == CV_SUCCESS ? Status::kOk : Status::kSolverFailure;
+}
+
+OdeSolver::Result OdeSolver::advance(double t_out, double* x) noexcept {
+  Result r;
+  N_Vector y = static_cast<N_Vector>(y_);
+  CVodeSetStopTime(mem_, t_out);
+  realtype t = 0.0;
+  r.flag = CVode(mem_, t_out, y, &t, CV_NORMAL);
+  r.t = t;
+  std::memcpy(x, N_VGetArrayPointer(y), sizeof(double) * n_);
+  if (r.flag < 0) {
+    r.status = Status::kSolverFailure;
+  } else if (r.flag == CV_ROOT_RETURN) {
+    r.root = true;
+    int info[8] = {0};
+    if (n_roots_ <= 8) CVodeGetRootInfo(mem_, info);
+    for (int i = 0; i < 8; ++i) r.roots_found[i] = info[i];
+  }
+  return r;
+}
+
+long OdeSolver::steps() const noexcept {
+  long v = 0;
+  CVodeGetNumSteps(mem_, &v);
+  return v;
+}
+
+long OdeSolver::rhs_evaluations() const noexcept {
+  long v = 0;
+  CVodeGetNumRhsEvals(mem_, &v);
+  return v;
+}
+
+}  // namespace bipedpbc

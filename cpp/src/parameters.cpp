@@ -1,0 +1,140 @@
+#include "bipedpbc/parameters.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "bipedpbc/errors.hpp"
+
+namespace bipedpbc {
+namespace {
+
+using nlohmann::json;
+constexpr const char* kFormat = "bipedpbc-parameters";
+constexpr int kFormatVersion = 1;
+
+void check_link(const Link& l, const std::string& name) {
+  auto bad = [&](const std::string& field, double v, const std::string& rule) {
+    std::ostringstream os;
+    os << "parameter " << name << "." << field << " = " << v << " is invalid: " << rule;
+    throw Error(os.str());
+  };
+  if (!std::isfinite(l.mass) || l.mass <= 0) bad("mass", l.mass, "must be a positive number (kg)");
+  if (!std::isfinite(l.length) || l.length <= 0)
+    bad("length", l.length, "must be a positive number (m)");
+  if (!std::isfinite(l.com) || l.com < 0 || l.com > l.length)
+    bad("com", l.com, "must lie on the link, in [0, length]");
+  if (!std::isfinite(l.inertia) || l.inertia < 0)
+    bad("inertia", l.inertia, "must be a non-negative number (kg m^2)");
+}
+
+double number(const json& j, const std::string& where) {
+  if (!j.is_number()) throw Error("parameter " + where + " must be a number, got " + j.dump());
+  return j.get<double>();
+}
+
+Link read_link(const json& j, const std::string& name) {
+  if (!j.is_object()) throw Error("parameter " + name + " must be an object");
+  Link l;
+  for (const auto& [key, value] : j.items()) {
+    if (key == "mass") l.mass = number(value, name + ".mass");
+    else if (key == "length") l.length = number(value, name + ".length");
+    else if (key == "com") l.com = number(value, name + ".com");
+    else if (key == "inertia") l.inertia = number(value, name + ".inertia");
+    else throw Error("unknown parameter " + name + "." + key);
+  }
+  for (const char* key : {"mass", "length", "com", "inertia"})
+    if (!j.contains(key)) throw Error("parameter " + name + "." + key + " is missing");
+  return l;
+}
+
+json write_link(const Link& l) {
+  return json{{"mass", l.mass}, {"length", l.length}, {"com", l.com}, {"inertia", l.inertia}};
+}
+
+}  // namespace
+
+void Parameters::validate() const {
+  check_link(torso, "torso");
+  check_link(femur, "femur");
+  check_link(tibia, "tibia");
+  if (!std::isfinite(gravity) || gravity < 0)
+    throw Error("parameter gravity must be a non-negative number (m/s^2), got " +
+                std::to_string(gravity));
+  if (!std::isfinite(rotor_inertia) || rotor_inertia < 0)
+    throw Error("parameter rotor.inertia must be a non-negative number, got " +
+                std::to_string(rotor_inertia));
+  if (!std::isfinite(gear_ratio) || gear_ratio <= 0)
+    throw Error("parameter rotor.gear_ratio must be a positive number, got " +
+                std::to_string(gear_ratio));
+}
+
+Parameters Parameters::from_json(const std::string& text) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw Error(std::string("parameter file is not valid JSON: ") + e.what());
+  }
+  if (!j.is_object()) throw Error("parameter file must hold a JSON object");
+  if (j.value("format", std::string()) != kFormat)
+    throw Error(std::string("parameter file: \"format\" must be \"") + kFormat + "\"");
+  if (!j.contains("version") || !j["version"].is_number_integer() ||
+      j["version"].get<int>() != kFormatVersion)
+    throw Error("parameter file: unsupported \"version\" (this library reads version " +
+                std::to_string(kFormatVersion) + ")");
+  Parameters p;
+  for (const auto& [key, value] : j.items()) {
+    if (key == "format" || key == "version" || key == "description") continue;
+    if (key == "torso") p.torso = read_link(value, "torso");
+    else if (key == "femur") p.femur = read_link(value, "femur");
+    else if (key == "tibia") p.tibia = read_link(value, "tibia");
+    else if (key == "gravity") p.gravity = number(value, "gravity");
+    else if (key == "rotor") {
+      if (!value.is_object()) throw Error("parameter rotor must be an object");
+      for (const auto& [rk, rv] : value.items()) {
+        if (rk == "inertia") p.rotor_inertia = number(rv, "rotor.inertia");
+        else if (rk == "gear_ratio") p.gear_ratio = number(rv, "rotor.gear_ratio");
+        else throw Error("unknown parameter rotor." + rk);
+      }
+    } else {
+      throw Error("unknown parameter " + key);
+    }
+  }
+  for (const char* key : {"torso", "femur", "tibia", "gravity"})
+    if (!j.contains(key)) throw Error(std::string("parameter ") + key + " is missing");
+  p.validate();
+  return p;
+}
+
+Parameters Parameters::load(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error("cannot open parameter file '" + path + "'");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  try {
+    return from_json(ss.str());
+  } catch (const Error& e) {
+    throw Error("'" + path + "': " + e.what());
+  }
+}
+
+std::string Parameters::to_json() const {
+  const json j{{"format", kFormat},
+               {"version", kFormatVersion},
+               {"torso", write_link(torso)},
+               {"femur", write_link(femur)},
+               {"tibia", write_link(tibia)},
+               {"gravity", gravity},
+               {"rotor", {{"inertia", rotor_inertia}, {"gear_ratio", gear_ratio}}}};
+  return j.dump(2) + "\n";
+}
+
+void Parameters::save(const std::string& path) const {
+  std::ofstream out(path);
+  if (!out) throw Error("cannot write parameter file '" + path + "'");
+  out << to_json();
+}
+
+}  // namespace bipedpbc

@@ -1,0 +1,63 @@
+#include "convert.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace bipedpbc::py_convert {
+namespace {
+
+py::array_t<double> as_float_array(const py::handle& obj, const char* name) {
+  try {
+    return py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  } catch (const py::error_already_set&) {
+  }
+  throw py::value_error(std::string(name) + " must be an array of numbers");
+}
+
+std::string shape_of(const py::array& a) {
+  std::ostringstream os;
+  os << "(";
+  for (py::ssize_t i = 0; i < a.ndim(); ++i) os << a.shape(i) << (a.ndim() == 1 ? "," : i + 1 < a.ndim() ? ", " : "");
+  os << ")";
+  return os.str();
+}
+
+void check_finite(const double* data, py::ssize_t size, const char* name) {
+  for (py::ssize_t i = 0; i < size; ++i)
+    if (!std::isfinite(data[i]))
+      throw py::value_error(std::string(name) + " contains NaN or Inf (entry " + std::to_string(i) + ")");
+}
+
+}  // namespace
+
+Eigen::VectorXd vector(const py::handle& obj, const char* name, int n) {
+  py::array_t<double> a = as_float_array(obj, name);
+  if (!a || a.ndim() != 1 || a.shape(0) != n)
+    throw py::value_error(std::string(name) + " must have shape (" + std::to_string(n) + ",), got " +
+                          (a ? shape_of(a) : std::string("nothing")));
+  check_finite(a.data(), a.size(), name);
+  return Eigen::Map<const Eigen::VectorXd>(a.data(), n);
+}
+
+Eigen::MatrixXd matrix(const py::handle& obj, const char* name, int rows, int cols) {
+  py::array_t<double> a = as_float_array(obj, name);
+  if (!a || a.ndim() != 2 || a.shape(0) != rows || a.shape(1) != cols)
+    throw py::value_error(std::string(name) + " must have shape (" + std::to_string(rows) + ", " +
+                          std::to_string(cols) + "), got " + (a ? shape_of(a) : std::string("nothing")));
+  check_finite(a.data(), a.size(), name);
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  return Eigen::Map<const RowMajor>(a.data(), rows, cols);
+}
+
+double scalar(const py::handle& obj, const char* name) {
+  double v = 0;
+  try {
+    v = obj.cast<double>();
+  } catch (const py::cast_error&) {
+    throw py::value_error(std::string(name) + " must be a number");
+  }
+  if (!std::isfinite(v)) throw py::value_error(std::string(name) + " must be finite, got " + std::to_string(v));
+  return v;
+}
+
+}  // namespace bipedpbc::py_convert

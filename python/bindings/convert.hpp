@@ -1,0 +1,23 @@
+#pragma once
+// numpy <-> fixed-size Eigen conversion with checks: a wrong shape, NaN or Inf raises
+// ValueError naming the argument, instead of pybind11's generic TypeError.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include "bipedpbc/types.hpp"
+
+namespace bipedpbc::py_convert {
+
+namespace py = pybind11;
+
+/// Reads a finite float vector of length n named `name`.
+Eigen::VectorXd vector(const py::handle& obj, const char* name, int n);
+/// Reads a finite float matrix of shape (rows, cols) named `name`.
+Eigen::MatrixXd matrix(const py::handle& obj, const char* name, int rows, int cols);
+/// Reads a finite float.
+double scalar(const py::handle& obj, const char* name);
+
+inline Vec5 vec5(const py::handle& obj, const char* name) { return vector(obj, name, 5); }
+inline Vec4 vec4(const py::handle& obj, const char* name) { return vector(obj, name, 4); }
+
+}  // namespace bipedpbc::py_convert

@@ -1,0 +1,19 @@
+// bipedpbc._core: the compiled part of the Python package (re-exported by bipedpbc/__init__.py).
+#include <pybind11/pybind11.h>
+
+#include "bipedpbc/errors.hpp"
+#include "bipedpbc/version.hpp"
+
+namespace py = pybind11;
+
+namespace bipedpbc::bindings {
+void bind_model(py::module_& m);
+}
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "bipedpbc compiled core: biped model, port-Hamiltonian form";
+  m.attr("__version__") = bipedpbc::kVersion;
+  // bipedpbc::Error (bad parameters, files, gains) surfaces as bipedpbc.Error, a ValueError.
+  py::register_exception<bipedpbc::Error>(m, "Error", PyExc_ValueError);
+  bipedpbc::bindings::bind_model(m);
+}
