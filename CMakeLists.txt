@@ -32,6 +32,8 @@ add_library(bipedpbc STATIC
   cpp/src/model.cpp
   cpp/src/hamiltonian.cpp
   cpp/src/ode.cpp
+  cpp/src/gait.cpp
+  cpp/src/zero_dynamics.cpp
 )
 add_library(bipedpbc::bipedpbc ALIAS bipedpbc)
 target_include_directories(bipedpbc PUBLIC

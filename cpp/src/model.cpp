@@ -117,6 +117,33 @@ Vec5 Model::theta_gradient(const Vec5& q) const noexcept {
   return (h.y() * J.row(0) - h.x() * J.row(1)).transpose() / h.squaredNorm();
 }
 
+double Model::theta_curvature(const Vec5& q, const Vec5& v) const noexcept {
+  // theta = atan2(x, z) of the hip; along q + e v: x' = J_x v, x'' = -sum_k a_k sin(phi_k) phi_k'^2.
+  const Trig t = trig(q);
+  const Vec2 h = point_position(hip_, t);
+  const Vec2 d = point_jacobian(hip_, t) * v;
+  const Vec5 w = (A_ * v).cwiseAbs2().cwiseProduct(hip_);
+  const Vec2 dd(-w.dot(t.s), -w.dot(t.c));
+  const double r2 = h.squaredNorm();
+  const double cross = h.y() * d.x() - h.x() * d.y();
+  return (h.y() * dd.x() - h.x() * dd.y()) / r2 - 2.0 * cross * h.dot(d) / (r2 * r2);
+}
+
+Vec2 Model::center_of_mass_acceleration(const Vec5& q, const Vec5& dq,
+                                        const Vec5& ddq) const noexcept {
+  // c = sum_k b_k (sin, cos)(phi_k) / m: c'' = sum_k b_k [phi_k'' (cos, -sin) - phi_k'^2 (sin, cos)] / m
+  const Trig t = trig(q);
+  const Vec5 w1 = (A_ * ddq).cwiseProduct(b_);
+  const Vec5 w2 = (A_ * dq).cwiseAbs2().cwiseProduct(b_);
+  return Vec2(w1.dot(t.c) - w2.dot(t.s), -w1.dot(t.s) - w2.dot(t.c)) / params_.total_mass();
+}
+
+Vec2 Model::stance_force(const Vec5& q, const Vec5& dq, const Vec5& ddq) const noexcept {
+  Vec2 f = center_of_mass_acceleration(q, dq, ddq);
+  f.y() += params_.gravity;
+  return params_.total_mass() * f;
+}
+
 Mat5 Model::mass_matrix(const Vec5& q) const noexcept {
   const Trig t = trig(q);
   Mat5 Mphi;

@@ -8,6 +8,7 @@ namespace py = pybind11;
 
 namespace bipedpbc::bindings {
 void bind_model(py::module_& m);
+void bind_gait(py::module_& m);
 }
 
 PYBIND11_MODULE(_core, m) {
@@ -16,4 +17,5 @@ PYBIND11_MODULE(_core, m) {
   // bipedpbc::Error (bad parameters, files, gains) surfaces as bipedpbc.Error, a ValueError.
   py::register_exception<bipedpbc::Error>(m, "Error", PyExc_ValueError);
   bipedpbc::bindings::bind_model(m);
+  bipedpbc::bindings::bind_gait(m);
 }

@@ -5,6 +5,10 @@ design, analysis, plots and the command line live in this package.
 """
 from ._core import (  # noqa: F401
     Error,
+    Gait,
+    HzdAnalysis,
+    ZeroDynamics,
+    bezier,
     ImpactResult,
     Link,
     Model,
@@ -14,4 +18,4 @@ from ._core import (  # noqa: F401
     __version__,
 )
 
-__all__ = ["Error", "ImpactResult", "Link", "Model", "Parameters", "PhForm", "Status", "__version__"]
+__all__ = ["Error", "Gait", "HzdAnalysis", "ZeroDynamics", "bezier", "ImpactResult", "Link", "Model", "Parameters", "PhForm", "Status", "__version__"]

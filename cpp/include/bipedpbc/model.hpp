@@ -54,10 +54,18 @@ class Model {
   Vec2 swing_foot_velocity(const Vec5& q, const Vec5& dq) const noexcept;
   Vec2 center_of_mass(const Vec5& q) const noexcept;
   Mat25 center_of_mass_jacobian(const Vec5& q) const noexcept;
+  /// CoM acceleration (x, z) for joint accelerations ddq (5).
+  Vec2 center_of_mass_acceleration(const Vec5& q, const Vec5& dq, const Vec5& ddq) const noexcept;
+  /// Ground reaction force (tangential x, normal z) on the stance foot in single support:
+  /// F = m_total (CoM acceleration + g e_z).
+  Vec2 stance_force(const Vec5& q, const Vec5& dq, const Vec5& ddq) const noexcept;
   /// theta(q): angle from the upward vertical to the line stance foot -> hip, positive when the
   /// hip is ahead (+x) of the stance foot. theta = q5 + beta(q1, q3), so d theta/d q5 = 1.
   double theta(const Vec5& q) const noexcept;
   Vec5 theta_gradient(const Vec5& q) const noexcept;
+  /// v' (d^2 theta/dq^2) v: the second derivative of theta along direction v (5). With it,
+  /// d^2 theta/dt^2 = theta_gradient(q) . ddq + theta_curvature(q, dq).
+  double theta_curvature(const Vec5& q, const Vec5& v) const noexcept;
 
   // ---- dynamics --------------------------------------------------------------------------
   /// M(q_a) (5x5), symmetric positive definite; independent of q5.

@@ -1,0 +1,206 @@
+#include "bipedpbc/gait.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace bipedpbc {
+namespace {
+
+using nlohmann::json;
+constexpr const char* kFormat = "bipedpbc-gait";
+constexpr int kFormatVersion = 1;
+constexpr double kBinomial6[7] = {1, 6, 15, 20, 15, 6, 1};
+constexpr double kBinomial5[6] = {1, 5, 10, 10, 5, 1};
+constexpr double kBinomial4[5] = {1, 4, 6, 4, 1};
+
+// Relabelling of the actuated coordinates: swap the legs.
+Vec4 swap_legs(const Vec4& a) { return Vec4(a[1], a[0], a[3], a[2]); }
+
+double number(const json& j, const char* key) {
+  if (!j.contains(key)) throw Error(std::string("gait file: \"") + key + "\" is missing");
+  if (!j[key].is_number()) throw Error(std::string("gait file: \"") + key + "\" must be a number");
+  return j[key].get<double>();
+}
+
+}  // namespace
+
+BezierValue bezier(const BezierCoefficients& a, double s) noexcept {
+  // Powers of s and (1 - s) once; derivatives through the differences of the coefficients.
+  double sp[7], rp[7];
+  sp[0] = rp[0] = 1.0;
+  for (int k = 1; k <= 6; ++k) {
+    sp[k] = sp[k - 1] * s;
+    rp[k] = rp[k - 1] * (1.0 - s);
+  }
+  BezierValue b;
+  b.value.setZero();
+  b.d1.setZero();
+  b.d2.setZero();
+  for (int k = 0; k <= 6; ++k) b.value += a.col(k) * (kBinomial6[k] * sp[k] * rp[6 - k]);
+  for (int k = 0; k <= 5; ++k) b.d1 += (a.col(k + 1) - a.col(k)) * (6.0 * kBinomial5[k] * sp[k] * rp[5 - k]);
+  for (int k = 0; k <= 4; ++k)
+    b.d2 += (a.col(k + 2) - 2.0 * a.col(k + 1) + a.col(k)) * (30.0 * kBinomial4[k] * sp[k] * rp[4 - k]);
+  return b;
+}
+
+void Gait::desired(double theta, Vec4& hd, Vec4& dhd, Vec4& ddhd) const noexcept {
+  const double span = theta_minus - theta_plus;
+  const BezierValue b = bezier(alpha, (theta - theta_plus) / span);
+  hd = b.value;
+  dhd = b.d1 / span;
+  ddhd = b.d2 / (span * span);
+}
+
+void Gait::validate() const {
+  if (!alpha.allFinite()) throw Error("gait: alpha contains NaN or Inf");
+  if (!std::isfinite(theta_plus) || !std::isfinite(theta_minus))
+    throw Error("gait: theta_plus and theta_minus must be finite");
+  if (!(theta_minus > theta_plus))
+    throw Error("gait: theta_minus (" + std::to_string(theta_minus) + ") must be greater than theta_plus (" +
+                std::to_string(theta_plus) + "): theta increases over a forward step");
+  if (!std::isfinite(period) || period < 0) throw Error("gait: period must be a non-negative number");
+  if (!std::isfinite(step_length) || step_length < 0)
+    throw Error("gait: step_length must be a non-negative number");
+  const double mismatch = (alpha.col(0) - swap_legs(alpha.col(6))).cwiseAbs().maxCoeff();
+  if (mismatch > 1e-9)
+    throw Error("gait: alpha_0 is not the relabelled alpha_6 (mismatch " + std::to_string(mismatch) +
+                " rad): the post-impact configuration would be off the gait");
+  parameters.validate();
+}
+
+void Gait::check_against(const Model& model, double tol) const {
+  validate();
+  const ManifoldPoint end = manifold_point(model, *this, theta_minus);
+  const double foot_z = model.swing_foot(end.q).y();
+  if (std::abs(foot_z) > tol)
+    throw Error("gait does not fit the model: swing foot height at theta_minus is " +
+                std::to_string(foot_z) + " m, not 0");
+  const double th_plus = model.theta(Model::relabel(end.q));
+  if (std::abs(th_plus - theta_plus) > tol)
+    throw Error("gait does not fit the model: theta of the relabelled pre-impact configuration is " +
+                std::to_string(th_plus) + ", theta_plus is " + std::to_string(theta_plus));
+}
+
+ManifoldPoint manifold_point(const Model& model, const Gait& gait, double theta) noexcept {
+  Vec4 hd, dhd, ddhd;
+  gait.desired(theta, hd, dhd, ddhd);
+  ManifoldPoint m;
+  m.q << hd, 0.0;
+  m.q[4] = theta - model.theta(m.q);  // theta = q5 + beta(q_a)
+  const Vec5 grad = model.theta_gradient(m.q);
+  // theta(q(theta)) = theta: grad . dq = 1 and grad . ddq + dq' Hess dq = 0, d theta/dq5 = 1.
+  m.dq << dhd, 1.0 - grad.head<4>().dot(dhd);
+  m.ddq << ddhd, 0.0;
+  m.ddq[4] = -grad.head<4>().dot(ddhd) - model.theta_curvature(m.q, m.dq);
+  return m;
+}
+
+Gait make_invariant_gait(const Model& model, const FreeCoefficients& free) {
+  if (!free.allFinite()) throw Error("gait design: free coefficients contain NaN or Inf");
+  Gait g;
+  g.parameters = model.parameters();
+  g.alpha.rightCols<5>() = free;
+  // q- : rotate the robot about the stance foot until the swing foot lies on the ground ahead.
+  Vec5 q;
+  q << free.col(4), 0.0;
+  const Vec2 foot = model.swing_foot(q);  // at q5 = 0
+  if (foot.norm() < 1e-6) throw Error("gait design: the feet coincide at the end of the step");
+  q[4] = M_PI / 2 - std::atan2(foot.x(), foot.y());
+  q[4] = std::remainder(q[4], 2 * M_PI);
+  g.theta_minus = model.theta(q);
+  const Vec5 q_plus = Model::relabel(q);
+  g.theta_plus = model.theta(q_plus);
+  if (!(g.theta_minus > g.theta_plus))
+    throw Error("gait design: theta- <= theta+ at the impact configuration (the step would go backward)");
+  g.step_length = foot.norm();
+  g.alpha.col(0) = swap_legs(free.col(4));
+  g.alpha.col(1) = g.alpha.col(0);  // placeholder: alpha_1 does not affect h_d'(theta-)
+  // Impact of the manifold velocity at theta- (per unit dtheta-); h_d'(theta+) must match it.
+  const ManifoldPoint end = manifold_point(model, g, g.theta_minus);
+  const ImpactResult imp = model.impact(end.q, end.dq);
+  const double dtheta_plus = model.theta_gradient(imp.q_plus).dot(imp.dq_plus);
+  if (imp.status != Status::kOk || !(std::abs(dtheta_plus) > 1e-9))
+    throw Error("gait design: the impact stops theta (no post-impact velocity along the gait)");
+  const double span = g.theta_minus - g.theta_plus;
+  g.alpha.col(1) = g.alpha.col(0) + (span / 6.0) * imp.dq_plus.head<4>() / dtheta_plus;
+  return g;
+}
+
+Gait Gait::from_json(const std::string& text) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw Error(std::string("gait file is not valid JSON: ") + e.what());
+  }
+  if (!j.is_object()) throw Error("gait file must hold a JSON object");
+  if (j.value("format", std::string()) != kFormat)
+    throw Error(std::string("gait file: \"format\" must be \"") + kFormat + "\"");
+  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != kFormatVersion)
+    throw Error("gait file: unsupported \"version\" (this library reads version " +
+                std::to_string(kFormatVersion) + ")");
+  Gait g;
+  if (!j.contains("alpha") || !j["alpha"].is_array() || j["alpha"].size() != 4)
+    throw Error("gait file: \"alpha\" must be a 4 x 7 array (rows q1..q4, columns alpha_0..alpha_6)");
+  for (int r = 0; r < 4; ++r) {
+    const json& row = j["alpha"][r];
+    if (!row.is_array() || row.size() != 7)
+      throw Error("gait file: \"alpha\" row " + std::to_string(r) + " must hold 7 numbers");
+    for (int c = 0; c < 7; ++c) {
+      if (!row[c].is_number()) throw Error("gait file: \"alpha\" entries must be numbers");
+      g.alpha(r, c) = row[c].get<double>();
+    }
+  }
+  g.theta_plus = number(j, "theta_plus");
+  g.theta_minus = number(j, "theta_minus");
+  g.period = number(j, "period");
+  g.step_length = number(j, "step_length");
+  g.description = j.value("description", std::string());
+  if (!j.contains("parameters")) throw Error("gait file: \"parameters\" (the robot model) is missing");
+  g.parameters = Parameters::from_json(j["parameters"].dump());
+  if (j.contains("design")) g.design_json = j["design"].dump();
+  g.validate();
+  return g;
+}
+
+std::string Gait::to_json() const {
+  json a = json::array();
+  for (int r = 0; r < 4; ++r) {
+    json row = json::array();
+    for (int c = 0; c < 7; ++c) row.push_back(alpha(r, c));
+    a.push_back(row);
+  }
+  json j{{"format", kFormat},
+         {"version", kFormatVersion},
+         {"description", description},
+         {"alpha", a},
+         {"theta_plus", theta_plus},
+         {"theta_minus", theta_minus},
+         {"period", period},
+         {"step_length", step_length},
+         {"parameters", json::parse(parameters.to_json())},
+         {"design", json::parse(design_json)}};
+  return j.dump(2) + "\n";
+}
+
+Gait Gait::load(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error("cannot open gait file '" + path + "'");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  try {
+    return from_json(ss.str());
+  } catch (const Error& e) {
+    throw Error("'" + path + "': " + e.what());
+  }
+}
+
+void Gait::save(const std::string& path) const {
+  std::ofstream out(path);
+  if (!out) throw Error("cannot write gait file '" + path + "'");
+  out << to_json();
+}
+
+}  // namespace bipedpbc

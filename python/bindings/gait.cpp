@@ -1,0 +1,124 @@
+// Bindings of the virtual constraints (Bezier, Gait) and the hybrid zero dynamics.
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "bipedpbc/zero_dynamics.hpp"
+#include "convert.hpp"
+
+namespace py = pybind11;
+using namespace pybind11::literals;
+
+namespace bipedpbc::bindings {
+namespace {
+
+double finite(py::handle v, const char* name) { return py_convert::scalar(v, name); }
+
+py::dict samples_to_dict(const std::vector<GaitSample>& samples) {
+  const py::ssize_t n = static_cast<py::ssize_t>(samples.size());
+  auto vec = [n](int cols) { return py::array_t<double>({n, static_cast<py::ssize_t>(cols)}); };
+  py::array_t<double> theta(n), time(n), dtheta(n), ddtheta(n), zeta(n);
+  py::array_t<double> q = vec(5), dq = vec(5), ddq = vec(5), u = vec(4), f = vec(2), foot = vec(2);
+  auto put = [](py::array_t<double>& a, py::ssize_t i, const auto& v) {
+    auto r = a.mutable_unchecked<2>();
+    for (py::ssize_t k = 0; k < r.shape(1); ++k) r(i, k) = v[k];
+  };
+  for (py::ssize_t i = 0; i < n; ++i) {
+    const GaitSample& s = samples[i];
+    theta.mutable_at(i) = s.theta;
+    time.mutable_at(i) = s.time;
+    dtheta.mutable_at(i) = s.dtheta;
+    ddtheta.mutable_at(i) = s.ddtheta;
+    zeta.mutable_at(i) = s.zeta;
+    put(q, i, s.q);
+    put(dq, i, s.dq);
+    put(ddq, i, s.ddq);
+    put(u, i, s.u);
+    put(f, i, s.stance_force);
+    put(foot, i, s.swing_foot);
+  }
+  py::dict d;
+  d["theta"] = theta; d["t"] = time; d["dtheta"] = dtheta; d["ddtheta"] = ddtheta; d["zeta"] = zeta;
+  d["q"] = q; d["dq"] = dq; d["ddq"] = ddq; d["u"] = u; d["stance_force"] = f; d["swing_foot"] = foot;
+  return d;
+}
+
+}  // namespace
+
+void bind_gait(py::module_& m) {
+  m.def("bezier", [](py::handle alpha, double s) {
+        const BezierValue b = bezier(py_convert::matrix(alpha, "alpha", 4, 7), s);
+        return py::make_tuple(b.value, b.d1, b.d2);
+      }, "alpha"_a, "s"_a, "Degree-6 Bezier polynomials and their first two s-derivatives at s.");
+
+  py::class_<Gait>(m, "Gait", "Virtual constraints q_a = h_d(theta): degree-6 Bezier polynomials in the phase.")
+      .def(py::init<>())
+      .def_property("alpha", [](const Gait& g) { return Eigen::MatrixXd(g.alpha); },
+                    [](Gait& g, py::handle a) { g.alpha = py_convert::matrix(a, "alpha", 4, 7); },
+                    "Bezier coefficients (4, 7): rows q1..q4, columns alpha_0..alpha_6")
+      .def_property("theta_plus", [](const Gait& g) { return g.theta_plus; },
+                    [](Gait& g, py::handle v) { g.theta_plus = finite(v, "theta_plus"); })
+      .def_property("theta_minus", [](const Gait& g) { return g.theta_minus; },
+                    [](Gait& g, py::handle v) { g.theta_minus = finite(v, "theta_minus"); })
+      .def_readwrite("period", &Gait::period)
+      .def_readwrite("step_length", &Gait::step_length)
+      .def_readwrite("description", &Gait::description)
+      .def_readwrite("parameters", &Gait::parameters)
+      .def_readwrite("design_json", &Gait::design_json)
+      .def("validate", &Gait::validate)
+      .def("check_against", &Gait::check_against, "model"_a, "tol"_a = 1e-6)
+      .def("phase", &Gait::phase, "theta"_a)
+      .def("desired", [](const Gait& g, double theta) {
+             Vec4 hd, dhd, ddhd;
+             g.desired(theta, hd, dhd, ddhd);
+             return py::make_tuple(hd, dhd, ddhd);
+           }, "theta"_a, "(h_d, dh_d/dtheta, d2h_d/dtheta2) at theta")
+      .def("configuration", [](const Gait& g, double theta, const Model* model) {
+             return manifold_point(model ? *model : Model(g.parameters), g, theta).q;
+           }, "theta"_a, "model"_a = nullptr,
+           "The configuration q on the zero-dynamics manifold at theta (for the gait's own robot unless a model is given).")
+      .def("manifold_point", [](const Gait& g, double theta, const Model* model) {
+             const ManifoldPoint p = manifold_point(model ? *model : Model(g.parameters), g, theta);
+             return py::make_tuple(p.q, p.dq, p.ddq);
+           }, "theta"_a, "model"_a = nullptr, "(q, dq/dtheta, d2q/dtheta2) on the manifold")
+      .def_static("load", &Gait::load, "path"_a)
+      .def_static("from_json", &Gait::from_json, "text"_a)
+      .def("to_json", &Gait::to_json)
+      .def("save", [](const Gait& g, const py::object& path) { g.save(py::str(path)); }, "path"_a)
+      .def_static("from_free_coefficients", [](const Model& model, py::handle free) {
+             return make_invariant_gait(model, py_convert::matrix(free, "free", 4, 5));
+           }, "model"_a, "free"_a,
+           "The hybrid-invariant gait with alpha_2..alpha_6 = free (4, 5); alpha_0, alpha_1, theta+- follow.");
+
+  py::class_<HzdAnalysis>(m, "HzdAnalysis", "Hybrid zero dynamics: fixed point and stability of the gait.")
+      .def_readonly("periodic", &HzdAnalysis::periodic)
+      .def_readonly("delta2", &HzdAnalysis::delta2)
+      .def_readonly("zeta_minus", &HzdAnalysis::zeta_minus)
+      .def_readonly("zeta_plus", &HzdAnalysis::zeta_plus)
+      .def_readonly("w_minus", &HzdAnalysis::w_minus)
+      .def_readonly("zeta_margin", &HzdAnalysis::zeta_margin)
+      .def_readonly("period", &HzdAnalysis::period)
+      .def_readonly("step_length", &HzdAnalysis::step_length)
+      .def_readonly("invariance_error", &HzdAnalysis::invariance_error)
+      .def_readonly("impact", &HzdAnalysis::impact)
+      .def_readonly("q_minus", &HzdAnalysis::q_minus)
+      .def_readonly("dq_minus", &HzdAnalysis::dq_minus);
+
+  py::class_<ZeroDynamics>(m, "ZeroDynamics", "Hybrid zero dynamics of a gait on a model.")
+      .def(py::init<const Model&, const Gait&, int>(), "model"_a, "gait"_a, "panels"_a = 64)
+      .def_property_readonly("analysis", &ZeroDynamics::analysis)
+      .def("poincare_map", &ZeroDynamics::poincare_map, "zeta_minus"_a)
+      .def("zeta", &ZeroDynamics::zeta, "theta"_a, "zeta_plus"_a)
+      .def("inertia", &ZeroDynamics::inertia, "theta"_a)
+      .def("acceleration", &ZeroDynamics::acceleration, "theta"_a, "dtheta"_a)
+      .def("sample", [](const ZeroDynamics& z, int n) { return samples_to_dict(z.sample(n)); }, "n"_a,
+           "n samples of the orbit uniform in theta: dict of arrays t, theta, dtheta, ddtheta, zeta, q, dq, ddq, u, stance_force, swing_foot")
+      .def("sample_at_thetas", [](const ZeroDynamics& z, const std::vector<double>& thetas) {
+             std::vector<GaitSample> s;
+             for (double th : thetas) s.push_back(z.sample_at(th));
+             return samples_to_dict(s);
+           }, "thetas"_a, "samples at given theta values (time not filled)");
+}
+
+}  // namespace bipedpbc::bindings

@@ -1,0 +1,101 @@
+"""Command line: `bipedpbc <command>`; `bipedpbc --help` lists the commands."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from ._core import Error, Model, Parameters
+
+# A mid-stance configuration (q1..q5), knees slightly bent, used for drawings and summaries.
+MID_STANCE = np.array([0.25, -0.05, 0.3, 0.6, 0.1])
+
+
+def _model(args) -> Model:
+    return Model(Parameters.load(args.parameters)) if args.parameters else Model.rabbit()
+
+
+def model_summary(model: Model, q=MID_STANCE) -> dict:
+    """Key numbers of the model at configuration q, as plain Python types."""
+    p = model.parameters
+    M = model.mass_matrix(q)
+    return {
+        "total_mass_kg": p.total_mass,
+        "gravity": p.gravity,
+        "links": {name: {"mass": l.mass, "length": l.length, "com": l.com, "inertia": l.inertia}
+                  for name, l in (("torso", p.torso), ("femur", p.femur), ("tibia", p.tibia))},
+        "q": q.tolist(),
+        "theta": model.theta(q),
+        "points": {k: v.tolist() for k, v in model.points(q).items()},
+        "mass_matrix_eigenvalues": np.linalg.eigvalsh(M).tolist(),
+        "potential_energy": model.potential_energy(q),
+    }
+
+
+def cmd_info(args) -> int:
+    print(json.dumps(model_summary(_model(args)), indent=2))
+    return 0
+
+
+def cmd_draw(args) -> int:
+    from .plots import save_robot_png
+
+    q = np.array(args.q, dtype=float) if args.q else MID_STANCE
+    path = save_robot_png(_model(args), q, Path(args.out))
+    print(f"wrote {path}")
+    return 0
+
+
+def cmd_reproduce(args) -> int:
+    """The main job. Today: the model summary and a drawing; the case studies come next."""
+    from .plots import save_robot_png
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    model = _model(args)
+    summary = model_summary(model)
+    (out / "model_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    save_robot_png(model, MID_STANCE, out / "robot.png")
+    print(f"bipedpbc {__version__}: RABBIT model, total mass {summary['total_mass_kg']:.1f} kg, "
+          f"theta at mid-stance {summary['theta']:+.3f} rad")
+    print(f"wrote {out / 'model_summary.json'} and {out / 'robot.png'}")
+    print("not yet implemented: gait design, closed-loop case studies, figures 2-8 (see the open issues)")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="bipedpbc", description=__doc__)
+    ap.add_argument("--version", action="version", version=f"bipedpbc {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    def with_params(p):
+        p.add_argument("--parameters", metavar="FILE", help="parameter file (JSON); default RABBIT")
+        return p
+
+    p = with_params(sub.add_parser("info", help="print a summary of the model"))
+    p.set_defaults(func=cmd_info)
+    p = with_params(sub.add_parser("draw", help="draw the robot at a configuration to a PNG"))
+    p.add_argument("--q", type=float, nargs=5, metavar=("Q1", "Q2", "Q3", "Q4", "Q5"))
+    p.add_argument("--out", default="robot.png")
+    p.set_defaults(func=cmd_draw)
+    p = with_params(sub.add_parser("reproduce", help="the main job: the paper's case studies and figures"))
+    p.add_argument("--out", default="results", help="output folder (default: results)")
+    p.set_defaults(func=cmd_reproduce)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (Error, ValueError, OSError) as e:
+        print(f"bipedpbc {args.command}: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Sets up everything bipedpbc needs on a Debian machine and installs it into ./.venv:
+# Debian packages (compiler, Eigen, SUNDIALS, GoogleTest, nlohmann-json), then the Python package
+# with its dependencies. Safe to run again: it installs only what is missing, rebuilds what changed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+debs=(g++ make libeigen3-dev libsundials-dev libgtest-dev nlohmann-json3-dev)
+python3 -c 'import venv, ensurepip' 2>/dev/null || debs+=(python3-venv python3-dev)
+missing=()
+for p in "${debs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing Debian packages: ${missing[*]}"
+  sudo_cmd=""
+  [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
+  $sudo_cmd apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+
+if [ ! -x .venv/bin/python ]; then
+  echo "setup: creating .venv"
+  python3 -m venv .venv
+fi
+.venv/bin/python -m pip install -q --upgrade pip 2>&1 | grep -v '^WARNING: Location' || true
+echo "setup: building and installing bipedpbc into .venv (C++ core, about a minute)"
+.venv/bin/python -m pip install -q ".[test]" cmake ninja 2>&1 | grep -v '^WARNING: Location' || true
+.venv/bin/python -c 'import bipedpbc; print("setup: bipedpbc", bipedpbc.__version__, "ready")'
