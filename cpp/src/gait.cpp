@@ -1,6 +1,8 @@
 #include "bipedpbc/gait.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -141,6 +143,12 @@ Gait Gait::from_json(const std::string& text) {
   if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != kFormatVersion)
     throw Error("gait file: unsupported \"version\" (this library reads version " +
                 std::to_string(kFormatVersion) + ")");
+  for (const auto& item : j.items()) {
+    static const char* known[] = {"format", "version", "description", "alpha", "theta_plus",
+                                  "theta_minus", "period", "step_length", "parameters", "design"};
+    if (std::find(std::begin(known), std::end(known), item.key()) == std::end(known))
+      throw Error("gait file: unknown key \"" + item.key() + "\"");
+  }
   Gait g;
   if (!j.contains("alpha") || !j["alpha"].is_array() || j["alpha"].size() != 4)
     throw Error("gait file: \"alpha\" must be a 4 x 7 array (rows q1..q4, columns alpha_0..alpha_6)");

@@ -7,11 +7,15 @@ namespace bipedpbc::py_convert {
 namespace {
 
 py::array_t<double> as_float_array(const py::handle& obj, const char* name) {
-  try {
-    return py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
-  } catch (const py::error_already_set&) {
-  }
-  throw py::value_error(std::string(name) + " must be an array of numbers");
+  // Take the array in its own dtype first, so complex or non-numeric input is refused rather
+  // than silently cast (numpy would drop an imaginary part with only a warning).
+  py::array natural = py::array::ensure(obj);
+  if (!natural) throw py::value_error(std::string(name) + " must be an array of numbers");
+  const char kind = natural.dtype().kind();
+  if (kind != 'f' && kind != 'i' && kind != 'u')
+    throw py::value_error(std::string(name) + " must hold real numbers (got dtype " +
+                          std::string(py::str(natural.dtype())) + ")");
+  return py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(natural);
 }
 
 std::string shape_of(const py::array& a) {

@@ -82,7 +82,7 @@ void bind_gait(py::module_& m) {
              const ManifoldPoint p = manifold_point(model ? *model : Model(g.parameters), g, theta);
              return py::make_tuple(p.q, p.dq, p.ddq);
            }, "theta"_a, "model"_a = nullptr, "(q, dq/dtheta, d2q/dtheta2) on the manifold")
-      .def_static("load", &Gait::load, "path"_a)
+      .def_static("load", [](const py::object& path) { return Gait::load(py::str(path)); }, "path"_a)
       .def_static("from_json", &Gait::from_json, "text"_a)
       .def("to_json", &Gait::to_json)
       .def("save", [](const Gait& g, const py::object& path) { g.save(py::str(path)); }, "path"_a)

@@ -56,10 +56,10 @@ void bind_model(py::module_& m) {
   py::class_<Parameters>(m, "Parameters", "Physical parameters of the five-link biped (RABBIT by default).")
       .def(py::init<>())
       .def_static("rabbit", &Parameters::rabbit)
-      .def_static("load", &Parameters::load, "path"_a, "Read a parameter file (JSON, docs/files.md).")
+      .def_static("load", [](const py::object& path) { return Parameters::load(py::str(path)); }, "path"_a, "Read a parameter file (JSON, docs/files.md).")
       .def_static("from_json", &Parameters::from_json, "text"_a)
       .def("to_json", &Parameters::to_json)
-      .def("save", &Parameters::save, "path"_a)
+      .def("save", [](const Parameters& p, const py::object& path) { p.save(py::str(path)); }, "path"_a)
       .def("validate", &Parameters::validate)
       .def_property_readonly("total_mass", &Parameters::total_mass)
       .def_readwrite("torso", &Parameters::torso)
@@ -116,6 +116,15 @@ void bind_model(py::module_& m) {
              return md.center_of_mass_jacobian(vec5(q, "q"));
            }, "q"_a)
       .def("theta", [](const Model& md, py::handle q) { return md.theta(vec5(q, "q")); }, "q"_a)
+      .def("theta_curvature", [](const Model& md, py::handle q, py::handle v) {
+             return md.theta_curvature(vec5(q, "q"), vec5(v, "v"));
+           }, "q"_a, "v"_a, "v' (d2 theta/dq2) v")
+      .def("center_of_mass_acceleration", [](const Model& md, py::handle q, py::handle dq, py::handle ddq) {
+             return md.center_of_mass_acceleration(vec5(q, "q"), vec5(dq, "dq"), vec5(ddq, "ddq"));
+           }, "q"_a, "dq"_a, "ddq"_a)
+      .def("stance_force", [](const Model& md, py::handle q, py::handle dq, py::handle ddq) {
+             return md.stance_force(vec5(q, "q"), vec5(dq, "dq"), vec5(ddq, "ddq"));
+           }, "q"_a, "dq"_a, "ddq"_a, "ground reaction (tangential, normal) on the stance foot")
       .def("theta_gradient", [](const Model& md, py::handle q) { return md.theta_gradient(vec5(q, "q")); }, "q"_a)
       .def("mass_matrix", [](const Model& md, py::handle q) { return md.mass_matrix(vec5(q, "q")); }, "q"_a)
       .def("mass_matrix_partials", [](const Model& md, py::handle q) {
@@ -161,7 +170,9 @@ void bind_model(py::module_& m) {
              return T;
            }, "q"_a, "T(q_a), lower triangular with M^-1 = T T'")
       .def("momenta", [](const Model& md, py::handle q, py::handle dq) {
-             return momenta(md, vec5(q, "q"), vec5(dq, "dq"));
+             const Vec5 p = momenta(md, vec5(q, "q"), vec5(dq, "dq"));
+             if (!p.allFinite()) throw py::value_error("momenta: mass matrix not positive definite");
+             return p;
            }, "q"_a, "dq"_a, "p = T^-1 dq")
       .def("ph_form", [](const Model& md, py::handle q, py::handle p) {
              const PhForm f = ph_form(md, vec5(q, "q"), vec5(p, "p"));

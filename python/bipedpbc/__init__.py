@@ -1,21 +1,36 @@
 """bipedpbc: passivity-based (IDA-PBC) walking control of planar biped robots.
 
-The compiled core (C++ via pybind11) holds the model and the port-Hamiltonian form; gait
-design, analysis, plots and the command line live in this package.
+The compiled core (C++ via pybind11) holds the model, the port-Hamiltonian form, the virtual
+constraints and the hybrid zero dynamics; gait design, analysis, plots and the command line
+live in this package.
 """
+from importlib import resources as _resources
+
 from ._core import (  # noqa: F401
     Error,
     Gait,
     HzdAnalysis,
-    ZeroDynamics,
-    bezier,
     ImpactResult,
     Link,
     Model,
     Parameters,
     PhForm,
     Status,
+    ZeroDynamics,
     __version__,
+    bezier,
 )
 
-__all__ = ["Error", "Gait", "HzdAnalysis", "ZeroDynamics", "bezier", "ImpactResult", "Link", "Model", "Parameters", "PhForm", "Status", "__version__"]
+DEFAULT_GAIT_FILE = "rabbit_T0.5_S0.4.json"
+
+
+def _default_gait() -> Gait:
+    """The shipped optimized RABBIT gait (T = 0.5 s, S = 0.4 m); docs/gait.md reports on it."""
+    with _resources.as_file(_resources.files(__name__) / "data" / DEFAULT_GAIT_FILE) as path:
+        return Gait.load(path)
+
+
+Gait.default = staticmethod(_default_gait)
+
+__all__ = ["Error", "Gait", "HzdAnalysis", "ImpactResult", "Link", "Model", "Parameters", "PhForm",
+           "Status", "ZeroDynamics", "__version__", "bezier"]

@@ -51,8 +51,11 @@ def cmd_draw(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    """The main job. Today: the model summary and a drawing; the case studies come next."""
-    from .plots import save_robot_png
+    """The main job. Today: the model summary, a drawing, and the shipped gait's analysis and
+    figures; the closed-loop case studies come with the controllers."""
+    from . import Gait, ZeroDynamics
+    from .gait_design import verify_gait
+    from .plots import gait_figures, save_robot_png
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -63,8 +66,35 @@ def cmd_reproduce(args) -> int:
     print(f"bipedpbc {__version__}: RABBIT model, total mass {summary['total_mass_kg']:.1f} kg, "
           f"theta at mid-stance {summary['theta']:+.3f} rad")
     print(f"wrote {out / 'model_summary.json'} and {out / 'robot.png'}")
-    print("not yet implemented: gait design, closed-loop case studies, figures 2-8 (see the open issues)")
+    gait = Gait.load(args.gait) if args.gait else Gait.default()
+    hzd = ZeroDynamics(model, gait).analysis
+    checks = verify_gait(model, gait)
+    figures = gait_figures(model, gait, out)
+    (out / "gait_checks.json").write_text(json.dumps(checks, indent=2) + "\n")
+    print(f"gait: T = {hzd.period:.6f} s, S = {hzd.step_length:.6f} m, Poincare eigenvalue delta^2 = "
+          f"{hzd.delta2:.4f}; {sum(c['ok'] for c in checks.values())}/{len(checks)} design checks met")
+    print(f"wrote {out / 'gait_checks.json'} and {', '.join(p.name for p in figures.values())}")
+    print("not yet implemented: closed-loop case studies I and II, figures 2-8 (see the open issues)")
     return 0
+
+
+def cmd_design_gait(args) -> int:
+    from .gait_design import DesignSpec, GaitDesignError, design_gait, verify_gait
+
+    model = _model(args)
+    spec = DesignSpec(period=args.period, step_length=args.length, max_torque=args.max_torque,
+                      friction=args.friction)
+    try:
+        gait = design_gait(model, spec, max_iter=args.max_iter)
+    except GaitDesignError as e:
+        print(f"bipedpbc design-gait: {e}", file=sys.stderr)
+        return 1
+    checks = verify_gait(model, gait, spec)
+    for name, c in checks.items():
+        print(f"  {'ok ' if c['ok'] else 'BAD'}  {name}: {c['value']:.6g} (limit {c['limit']:.6g})")
+    gait.save(args.out)
+    print(f"wrote {args.out}")
+    return 0 if all(c["ok"] for c in checks.values()) else 1
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -82,8 +112,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--q", type=float, nargs=5, metavar=("Q1", "Q2", "Q3", "Q4", "Q5"))
     p.add_argument("--out", default="robot.png")
     p.set_defaults(func=cmd_draw)
+    p = with_params(sub.add_parser("design-gait", help="optimize an HZD gait (Bezier virtual constraints)"))
+    p.add_argument("--period", type=float, default=0.5, help="step period T [s] (default 0.5)")
+    p.add_argument("--length", type=float, default=0.4, help="step length S [m] (default 0.4)")
+    p.add_argument("--max-torque", type=float, default=150.0, help="joint torque limit [N m]")
+    p.add_argument("--friction", type=float, default=0.6, help="friction coefficient mu")
+    p.add_argument("--max-iter", type=int, default=300, help="SLSQP iterations per attempt")
+    p.add_argument("--out", default="gait.json", help="output gait file (default gait.json)")
+    p.set_defaults(func=cmd_design_gait)
     p = with_params(sub.add_parser("reproduce", help="the main job: the paper's case studies and figures"))
     p.add_argument("--out", default="results", help="output folder (default: results)")
+    p.add_argument("--gait", metavar="FILE", help="gait file (default: the shipped RABBIT gait)")
     p.set_defaults(func=cmd_reproduce)
     return ap
 

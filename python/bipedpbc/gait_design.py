@@ -219,3 +219,40 @@ def _worst_constraint(e: Evaluation) -> str:
     if eq_worst > -e.ineq[i]:
         return "period target" if abs(e.eq[0]) >= abs(e.eq[1]) else "step-length target"
     return all_names[i] if i < len(all_names) else f"constraint {i}"
+
+
+def verify_gait(model: Model, gait: Gait, spec: Optional[DesignSpec] = None, n: int = 2001) -> Dict[str, dict]:
+    """Checks every design requirement on a fine grid of n points (not only at the optimizer's
+    nodes), with the full friction coefficient. Returns {name: {value, limit, ok}}."""
+    spec = spec or DesignSpec()
+    zd = ZeroDynamics(model, gait, 64)
+    a = zd.analysis
+    checks: Dict[str, dict] = {}
+
+    def check(name, value, limit, ok):
+        checks[name] = {"value": float(value), "limit": float(limit), "ok": bool(ok)}
+
+    check("periodic orbit exists", float(a.periodic), 1.0, a.periodic)
+    check("hybrid invariance error", a.invariance_error, 1e-9, a.invariance_error <= 1e-9)
+    if not a.periodic:
+        return checks
+    d = zd.sample(n)
+    u, F, foot, q = d["u"], d["stance_force"], d["swing_foot"], d["q"]
+    mg = model.parameters.total_mass * model.parameters.gravity
+    imp, lift = a.impact.impulse, a.impact.liftoff_velocity
+    check("period T [s]", a.period, spec.period, abs(a.period - spec.period) <= 1e-6)
+    check("step length S [m]", a.step_length, spec.step_length, abs(a.step_length - spec.step_length) <= 1e-6)
+    check("Poincare map derivative delta^2", a.delta2, 1.0, 0.0 < a.delta2 < 1.0)
+    check("peak |torque| [N m]", np.abs(u).max(), spec.max_torque, np.abs(u).max() <= spec.max_torque)
+    check("min normal force [N]", F[:, 1].min(), spec.min_normal_force * mg * 0.99, F[:, 1].min() > 0)
+    fr = np.abs(F[:, 0]) / F[:, 1]
+    check("max friction use |F_t|/F_n", fr.max(), spec.friction, fr.max() <= spec.friction)
+    check("impact impulse normal [N s]", imp[1], 0.0, imp[1] > 0)
+    check("impact friction use |I_t|/I_n", abs(imp[0]) / imp[1], spec.friction, abs(imp[0]) <= spec.friction * imp[1])
+    check("old stance foot lift-off speed [m/s]", lift[1], 0.0, lift[1] > 0)
+    check("min swing-foot height between impacts [m]", foot[1:-1, 1].min(), 0.0, foot[1:-1, 1].min() > 0)
+    mid = zd.sample_at_thetas([0.5 * (gait.theta_plus + gait.theta_minus)])["swing_foot"][0, 1]
+    check("swing-foot clearance at mid-step [m]", mid, spec.min_clearance, mid >= spec.min_clearance)
+    check("min knee angle [rad]", q[:, 2:4].min(), 0.0, q[:, 2:4].min() > 0)
+    check("min dtheta [rad/s] (theta strictly increasing)", d["dtheta"].min(), 0.0, d["dtheta"].min() > 0)
+    return checks
