@@ -34,15 +34,19 @@ add_library(bipedpbc STATIC
   cpp/src/ode.cpp
   cpp/src/gait.cpp
   cpp/src/zero_dynamics.cpp
+  cpp/src/controllers.cpp
+  cpp/src/simulator.cpp
 )
 add_library(bipedpbc::bipedpbc ALIAS bipedpbc)
 target_include_directories(bipedpbc PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# nlohmann_json is header-only and private to the parsers: consumers never need it.
 target_link_libraries(bipedpbc
   PUBLIC Eigen3::Eigen
-  PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared nlohmann_json::nlohmann_json)
+  PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+target_compile_features(bipedpbc PUBLIC cxx_std_17)
 target_compile_options(bipedpbc PRIVATE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -fno-math-errno>)
 

@@ -15,11 +15,10 @@ Status cholesky_factor(const Model& model, const Vec5& q, Mat5& T) noexcept {
   return T.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 
-PhForm ph_form(const Model& model, const Vec5& q, const Vec5& p) noexcept {
-  PhForm f;
-  f.grad_V = model.gravity_vector(q);
-  f.status = cholesky_factor(model, q, f.T);
-  if (f.status != Status::kOk) return f;
+namespace {
+
+// dT and S for a form whose T is already set.
+void complete_form(const Model& model, const Vec5& q, const Vec5& p, PhForm& f) noexcept {
   std::array<Mat5, 4> dM;
   model.mass_matrix_partials(q, dM);
   // d(M^{-1}) = dT T' + T dT' = -M^{-1} dM M^{-1}. With X = T^{-1} dT (lower triangular):
@@ -34,6 +33,25 @@ PhForm ph_form(const Model& model, const Vec5& q, const Vec5& p) noexcept {
     JT.noalias() += (X.transpose() * p) * f.T.row(i);
   }
   f.S = JT - JT.transpose();
+}
+
+}  // namespace
+
+PhForm ph_form(const Model& model, const Vec5& q, const Vec5& p) noexcept {
+  PhForm f;
+  f.grad_V = model.gravity_vector(q);
+  f.status = cholesky_factor(model, q, f.T);
+  if (f.status == Status::kOk) complete_form(model, q, p, f);
+  return f;
+}
+
+PhForm ph_form_from_velocity(const Model& model, const Vec5& q, const Vec5& dq, Vec5& p) noexcept {
+  PhForm f;
+  f.grad_V = model.gravity_vector(q);
+  f.status = cholesky_factor(model, q, f.T);
+  if (f.status != Status::kOk) return f;
+  p = f.T.triangularView<Eigen::Lower>().solve(dq);
+  complete_form(model, q, p, f);
   return f;
 }
 

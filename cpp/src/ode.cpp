@@ -33,8 +33,8 @@ OdeSolver::OdeSolver(int n, OdeRhs rhs, void* user, const OdeOptions& options, i
     : n_(n), n_roots_(n_roots), rhs_(rhs), roots_(roots), user_(user) {
   if (n <= 0) throw Error("OdeSolver: the state size must be positive");
   if (rhs == nullptr) throw Error("OdeSolver: no right-hand side");
-  if (n_roots < 0 || (n_roots > 0 && roots == nullptr))
-    throw Error("OdeSolver: root functions requested but none given");
+  if (n_roots < 0 || n_roots > 8 || (n_roots > 0 && roots == nullptr))
+    throw Error("OdeSolver: between 0 and 8 root functions, with a root callback if any");
   if (!(options.rtol > 0) || !(options.atol > 0))
     throw Error("OdeSolver: tolerances must be positive");
   SUNContext ctx = nullptr;

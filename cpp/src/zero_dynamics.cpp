@@ -48,7 +48,14 @@ ZeroDynamics::ZeroDynamics(const Model& model, const Gait& gait, int panels) : m
   r.q_minus = end.q;
 
   const double wmax = *std::max_element(w_edges_.begin(), w_edges_.end());
-  const bool orbit = r.delta2 < 1.0 && r.w_minus < 0.0 && dtheta_plus > 0.0;
+  // theta = sigma / I keeps increasing only if I stays positive (sigma > 0 on the orbit);
+  // checked at the panel edges and midpoints.
+  r.inertia_min = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < edges_.size(); ++i) {
+    r.inertia_min = std::min(r.inertia_min, inertia(edges_[i]));
+    if (i + 1 < edges_.size()) r.inertia_min = std::min(r.inertia_min, inertia(0.5 * (edges_[i] + edges_[i + 1])));
+  }
+  const bool orbit = r.delta2 < 1.0 && r.w_minus < 0.0 && dtheta_plus > 0.0 && r.inertia_min > 0.0;
   if (orbit) {
     r.zeta_minus = -r.w_minus / (1.0 - r.delta2);
     r.zeta_plus = r.delta2 * r.zeta_minus;

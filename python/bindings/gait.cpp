@@ -98,6 +98,7 @@ void bind_gait(py::module_& m) {
       .def_readonly("zeta_plus", &HzdAnalysis::zeta_plus)
       .def_readonly("w_minus", &HzdAnalysis::w_minus)
       .def_readonly("zeta_margin", &HzdAnalysis::zeta_margin)
+      .def_readonly("inertia_min", &HzdAnalysis::inertia_min)
       .def_readonly("period", &HzdAnalysis::period)
       .def_readonly("step_length", &HzdAnalysis::step_length)
       .def_readonly("invariance_error", &HzdAnalysis::invariance_error)

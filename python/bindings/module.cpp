@@ -9,6 +9,7 @@ namespace py = pybind11;
 namespace bipedpbc::bindings {
 void bind_model(py::module_& m);
 void bind_gait(py::module_& m);
+void bind_control(py::module_& m);
 }
 
 PYBIND11_MODULE(_core, m) {
@@ -18,4 +19,5 @@ PYBIND11_MODULE(_core, m) {
   py::register_exception<bipedpbc::Error>(m, "Error", PyExc_ValueError);
   bipedpbc::bindings::bind_model(m);
   bipedpbc::bindings::bind_gait(m);
+  bipedpbc::bindings::bind_control(m);
 }

@@ -90,7 +90,9 @@ def evaluate(model: Model, free: np.ndarray, spec: DesignSpec, nodes: Optional[i
         ineq = np.full(n_ineq, -1.0)
         ineq[0] = spec.max_delta2 - a.delta2
         ineq[1] = -a.w_minus / mg if np.isfinite(a.w_minus) else -1.0
-        return Evaluation(gait, False, 1e3, np.array([1.0, gait.step_length - spec.step_length]), ineq)
+        ineq[2] = a.inertia_min
+        eq = np.array([1.0, (gait.step_length - spec.step_length) / spec.step_length])
+        return Evaluation(gait, False, 1e3, eq, ineq)
     d = zd.sample(nodes)
     s = np.linspace(0.0, 1.0, nodes)
     u, F, foot, q = d["u"], d["stance_force"], d["swing_foot"], d["q"]
@@ -168,11 +170,12 @@ def design_gait(model: Optional[Model] = None, spec: Optional[DesignSpec] = None
                 f"  S {e.details.get('step_length', float('nan')):.4f} m  max violation {violation(e):.1e}"
                 f"  best feasible cost {best['cost']:.2f}  ({time.perf_counter() - started:.1f} s)")
 
+    bounds = _bounds()
     say(f"designing a gait: T = {spec.period} s, S = {spec.step_length} m (SLSQP, {x0.size} variables)")
     x = x0
     total_iterations = 0
     for attempt in range(4):
-        res = minimize(lambda x: ev(x).cost, x, method="SLSQP",
+        res = minimize(lambda x: ev(x).cost, x, method="SLSQP", bounds=bounds,
                        constraints=[{"type": "eq", "fun": lambda x: ev(x).eq},
                                     {"type": "ineq", "fun": lambda x: ev(x).ineq}],
                        options={"maxiter": max_iter, "ftol": 1e-9, "eps": 1e-7}, callback=report)
@@ -205,6 +208,14 @@ def design_gait(model: Optional[Model] = None, spec: Optional[DesignSpec] = None
     say(f"done in {time.perf_counter() - started:.1f} s: cost {final.cost:.2f}, T {gait.period:.6f} s, "
         f"S {gait.step_length:.6f} m, delta^2 {final.details['delta2']:.3f}, peak torque {final.details['peak_torque']:.1f} N m")
     return gait
+
+
+def _bounds():
+    """Box on alpha_2..alpha_6 (rows q1..q4): physically sensible joint ranges. Besides excluding
+    absurd postures, it keeps SLSQP's first steps from leaping far from the initial guess."""
+    lo = np.repeat([[-1.0], [-1.0], [-0.3], [-0.3]], 5, axis=1)
+    hi = np.repeat([[1.6], [1.6], [2.4], [2.4]], 5, axis=1)
+    return list(zip(lo.ravel(), hi.ravel()))
 
 
 def _worst_constraint(e: Evaluation) -> str:

@@ -36,6 +36,8 @@ Status cholesky_factor(const Model& model, const Vec5& q, Mat5& T) noexcept;
 /// T, dT/dq, S(q, p) and grad V at (q, p). S = J T - (J T)' with J = d(T' p0)/dq at fixed
 /// p0 = T^{-T} p, the paper's sum over e_i written as matrices.
 PhForm ph_form(const Model& model, const Vec5& q, const Vec5& p) noexcept;
+/// The same at (q, dq): computes T once and returns the momenta p = T^{-1} dq as well.
+PhForm ph_form_from_velocity(const Model& model, const Vec5& q, const Vec5& dq, Vec5& p) noexcept;
 
 PhPartition partition(const PhForm& form) noexcept;
 

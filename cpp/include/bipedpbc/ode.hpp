@@ -1,7 +1,8 @@
 #pragma once
 // A thin RAII wrapper of SUNDIALS CVODE for x' = f(t, x) with optional root functions g(t, x).
-// Everything is allocated at construction; reset() and advance() allocate nothing, never throw
-// and report CVODE's outcome as a Status plus its raw flag.
+// Everything is allocated at construction; with the Adams method reset() and advance() allocate
+// nothing (BDF's difference-quotient Jacobian makes CVODE clone vectors during a step). Neither
+// throws: they report CVODE's outcome as a Status plus its raw flag. At most 8 root functions.
 #include "bipedpbc/errors.hpp"
 
 namespace bipedpbc {

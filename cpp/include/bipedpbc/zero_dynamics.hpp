@@ -30,6 +30,7 @@ struct HzdAnalysis {
   double zeta_plus = 0;       ///< sigma^2/2 right after the impact
   double w_minus = 0;         ///< W(theta-)
   double zeta_margin = 0;     ///< min over the step of zeta(theta) on the orbit (> 0 for walking)
+  double inertia_min = 0;     ///< min over the step of I(theta) = sigma/dtheta (> 0: theta moves with sigma)
   double period = 0;          ///< T, s (0 if not periodic)
   double step_length = 0;     ///< S, m
   double invariance_error = 0;  ///< |h_d'(theta+) - dq_a+/dtheta+|: 0 for a hybrid-invariant gait

@@ -1,0 +1,124 @@
+#pragma once
+// Hybrid simulation of the closed-loop walker: CVODE integrates each swing phase of the plant
+// (its own, true model) while a controller (with its own, possibly wrong, model) is sampled every
+// control_period seconds and its torque held (zero-order hold; control_period = 0: continuous).
+// CVODE's root-finding detects the impact and the falls; the impact map and relabelling are
+// applied and the integration restarts. Every run ends with an Outcome: never a silent wrong
+// trajectory.
+//
+// Impact guard: g0 = z of the swing foot, direction falling (-1) only, so the lift-off at the
+// start of a step (z = 0, rising) is not a hit. A hit with the swing foot ahead of the stance
+// foot (x > 0) is an impact; a hit behind it is a fall (the foot scuffs the ground). The
+// controller is also sampled right after each impact, since relabelling changes which joint each
+// torque drives.
+#include <string>
+#include <vector>
+
+#include "bipedpbc/controllers.hpp"
+#include "bipedpbc/ode.hpp"
+
+namespace bipedpbc {
+
+struct SimulationOptions {
+  double control_period = 1e-3;  ///< s; 0 = continuous control (u evaluated in the RHS)
+  double output_period = 1e-3;   ///< s; sampling of the record under continuous control
+  int steps = 20;                ///< stop after this many impacts
+  double rtol = 1e-10;
+  double atol = 1e-10;
+  double max_step_factor = 3.0;  ///< a step longer than this times the gait period is a fall
+  double backward_margin = 0.3;  ///< theta below theta+ - margin: walking backward (rad)
+  bool enforce_friction = false; ///< friction beyond mu at the stance foot or impact ends the run
+  double friction = 0.6;         ///< mu
+  bool record = true;            ///< keep the trajectory samples
+  void validate() const;         ///< throws Error naming the bad option
+};
+
+enum class Outcome { kRunning, kCompleted, kFell, kInvalidImpact, kSolverFailure };
+const char* to_string(Outcome o) noexcept;
+
+struct StepRecord {
+  int index = 0;              ///< step number, 0 for the first
+  double t_start = 0, t_impact = 0;
+  double period = 0;          ///< t_impact - t_start
+  double length = 0;          ///< swing-foot x at the impact (relative to the stance foot)
+  double lyapunov_before = 0; ///< controller Lyapunov value right before the impact
+  double lyapunov_after = 0;  ///< ... right after the impact and relabelling
+  Vec2 impulse = Vec2::Zero();
+  Vec2 liftoff_velocity = Vec2::Zero();
+  Vec5 q_minus = Vec5::Zero(), dq_minus = Vec5::Zero();
+  Vec5 q_plus = Vec5::Zero(), dq_plus = Vec5::Zero();
+};
+
+/// Samples at every control instant and at both sides of every impact (q, dq in the labelling of
+/// the step they belong to).
+struct Trajectory {
+  std::vector<double> t;
+  std::vector<Vec5> q, dq;
+  std::vector<Vec4> u;
+  std::vector<int> step;
+  std::vector<double> lyapunov;
+  std::vector<double> hip_x;  ///< world x of the hip (the stance foot advances at each impact)
+};
+
+class Simulator {
+ public:
+  /// The controller is used, not owned; it must outlive the simulator. Throws Error for bad
+  /// options or a gait that does not fit the plant.
+  Simulator(const Model& plant, Controller& controller, const SimulationOptions& options = {});
+
+  /// Starts at (q0, dq0) at t = 0 (stance foot at world x = 0). Throws Error if the state is not
+  /// finite or the swing foot starts below the ground.
+  void reset(const Vec5& q0, const Vec5& dq0);
+  /// Integrates until time t (or until the run ends). noexcept: failures become the outcome.
+  Outcome advance_to(double t) noexcept;
+  /// Runs until the outcome is decided: options.steps impacts, a fall, or a failure.
+  Outcome run() noexcept;
+
+  /// Extra joint torques added to the controller's (disturbance input), held until changed.
+  void set_disturbance(const Vec4& tau) noexcept { disturbance_ = tau; }
+
+  Outcome outcome() const noexcept { return outcome_; }
+  const std::string& reason() const noexcept { return reason_; }
+  int solver_flag() const noexcept { return solver_flag_; }
+  double time() const noexcept { return t_; }
+  const Vec5& q() const noexcept { return q_; }
+  const Vec5& dq() const noexcept { return dq_; }
+  const Vec4& u() const noexcept { return u_; }
+  double stance_foot_x() const noexcept { return foot_x_; }
+  int steps_completed() const noexcept { return static_cast<int>(steps_.size()); }
+  const std::vector<StepRecord>& steps() const noexcept { return steps_; }
+  const Trajectory& trajectory() const noexcept { return traj_; }
+  const Controller& controller() const noexcept { return controller_; }
+  const SimulationOptions& options() const noexcept { return opt_; }
+  long solver_steps() const noexcept { return solver_.steps(); }
+  long rhs_evaluations() const noexcept { return solver_.rhs_evaluations(); }
+
+ private:
+  friend struct SimulatorCallbacks;
+  bool sample_control() noexcept;          // new u at the current state; false on failure
+  void record() noexcept;
+  void end(Outcome o, std::string reason) noexcept;
+  bool check_contact() noexcept;           // stance foot force admissible
+  void handle_root(const int* which) noexcept;
+  void apply_impact() noexcept;
+
+  Model plant_;
+  Controller& controller_;
+  SimulationOptions opt_;
+  OdeSolver solver_;
+  double nominal_period_;
+  double theta_plus_;
+  double t_ = 0.0, t_next_sample_ = 0.0, t_next_output_ = 0.0, t_step_start_ = 0.0;
+  long sample_index_ = 0;
+  Vec5 q_ = Vec5::Zero(), dq_ = Vec5::Zero();
+  Vec4 u_ = Vec4::Zero(), disturbance_ = Vec4::Zero();
+  double foot_x_ = 0.0;
+  bool need_reset_ = true;
+  Outcome outcome_ = Outcome::kRunning;
+  std::string reason_;
+  int solver_flag_ = 0;
+  std::vector<StepRecord> steps_;
+  Trajectory traj_;
+};
+
+}  // namespace bipedpbc

@@ -1,0 +1,287 @@
+#include "bipedpbc/simulator.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace bipedpbc {
+
+const char* to_string(Outcome o) noexcept {
+  switch (o) {
+    case Outcome::kRunning: return "running";
+    case Outcome::kCompleted: return "completed";
+    case Outcome::kFell: return "fell";
+    case Outcome::kInvalidImpact: return "invalid_impact";
+    case Outcome::kSolverFailure: return "solver_failure";
+  }
+  return "unknown";
+}
+
+void SimulationOptions::validate() const {
+  auto bad = [](const char* what) { throw Error(std::string("simulation option ") + what); };
+  if (!std::isfinite(control_period) || control_period < 0) bad("control_period must be >= 0 (0: continuous)");
+  if (!std::isfinite(output_period) || output_period <= 0) bad("output_period must be positive");
+  if (steps < 1) bad("steps must be at least 1");
+  if (!(rtol > 0) || !(atol > 0)) bad("rtol and atol must be positive");
+  if (!(max_step_factor > 1)) bad("max_step_factor must be greater than 1");
+  if (!(backward_margin > 0)) bad("backward_margin must be positive");
+  if (!(friction > 0)) bad("friction must be positive");
+}
+
+namespace {
+constexpr int kStateSize = 10;
+constexpr int kRoots = 6;  // swing foot, hip, stance knee, swing knee, torso top, theta backward
+const char* const kFallRoot[kRoots] = {"", "hip below the ground", "stance knee below the ground",
+                                       "swing knee below the ground", "torso below the ground",
+                                       "walking backward (theta fell below theta+ - margin)"};
+}  // namespace
+
+struct SimulatorCallbacks {
+  static int rhs(double, const double* x, double* dx, void* user) noexcept {
+    auto* s = static_cast<Simulator*>(user);
+    const Eigen::Map<const Vec5> q(x), dq(x + 5);
+    Vec4 u = s->u_;
+    if (s->opt_.control_period == 0.0 && s->controller_.compute(q, dq, u) != Status::kOk) return -1;
+    Eigen::Map<Vec5> velocity(dx), acceleration(dx + 5);
+    Vec5 ddq;
+    if (s->plant_.forward_dynamics(q, dq, u + s->disturbance_, ddq) != Status::kOk) return -1;
+    velocity = dq;
+    acceleration = ddq;
+    return 0;
+  }
+  static int roots(double, const double* x, double* g, void* user) noexcept {
+    auto* s = static_cast<Simulator*>(user);
+    const Eigen::Map<const Vec5> q(x);
+    const Points p = s->plant_.points(q);
+    g[0] = p.swing_foot.y();
+    g[1] = p.hip.y();
+    g[2] = p.stance_knee.y();
+    g[3] = p.swing_knee.y();
+    g[4] = p.torso_top.y();
+    g[5] = s->plant_.theta(q) - (s->theta_plus_ - s->opt_.backward_margin);
+    return 0;
+  }
+};
+
+Simulator::Simulator(const Model& plant, Controller& controller, const SimulationOptions& options)
+    : plant_(plant),
+      controller_(controller),
+      opt_((options.validate(), options)),
+      solver_(kStateSize, &SimulatorCallbacks::rhs, this,
+              OdeOptions{OdeOptions::Method::kAdams, options.rtol, options.atol, 200000, 0.0}, kRoots,
+              &SimulatorCallbacks::roots),
+      nominal_period_(controller.gait().period > 0 ? controller.gait().period : 1.0),
+      theta_plus_(controller.gait().theta_plus) {
+  const int falling[kRoots] = {-1, -1, -1, -1, -1, -1};
+  solver_.set_root_direction(falling);
+  steps_.reserve(options.steps);
+}
+
+void Simulator::reset(const Vec5& q0, const Vec5& dq0) {
+  if (!q0.allFinite() || !dq0.allFinite()) throw Error("simulation: initial state contains NaN or Inf");
+  const Points p = plant_.points(q0);
+  if (p.swing_foot.y() < -1e-9)
+    throw Error("simulation: the swing foot starts below the ground (z = " + std::to_string(p.swing_foot.y()) + " m)");
+  if (p.hip.y() <= 0) throw Error("simulation: the hip starts below the ground");
+  t_ = t_step_start_ = 0.0;
+  sample_index_ = 0;
+  t_next_sample_ = opt_.control_period;
+  t_next_output_ = opt_.output_period;
+  q_ = q0;
+  dq_ = dq0;
+  foot_x_ = 0.0;
+  outcome_ = Outcome::kRunning;
+  reason_.clear();
+  solver_flag_ = 0;
+  steps_.clear();
+  traj_ = Trajectory{};
+  if (opt_.record) {
+    const double horizon = opt_.steps * nominal_period_ * 1.5;
+    const size_t n = static_cast<size_t>(horizon / (opt_.control_period > 0 ? opt_.control_period : opt_.output_period)) +
+                     4 * opt_.steps + 16;
+    traj_.t.reserve(n); traj_.q.reserve(n); traj_.dq.reserve(n); traj_.u.reserve(n);
+    traj_.step.reserve(n); traj_.lyapunov.reserve(n); traj_.hip_x.reserve(n);
+  }
+  need_reset_ = true;
+  if (sample_control()) record();
+}
+
+void Simulator::end(Outcome o, std::string reason) noexcept {
+  outcome_ = o;
+  reason_ = std::move(reason);
+}
+
+bool Simulator::sample_control() noexcept {
+  const Status s = controller_.compute(q_, dq_, u_);
+  if (s != Status::kOk) {
+    end(Outcome::kSolverFailure, std::string("controller failed: ") + to_string(s));
+    return false;
+  }
+  need_reset_ = true;  // the right-hand side changed
+  return true;
+}
+
+void Simulator::record() noexcept {
+  if (!opt_.record) return;
+  traj_.t.push_back(t_);
+  traj_.q.push_back(q_);
+  traj_.dq.push_back(dq_);
+  traj_.u.push_back(u_);
+  traj_.step.push_back(static_cast<int>(steps_.size()));
+  traj_.lyapunov.push_back(controller_.lyapunov());
+  traj_.hip_x.push_back(foot_x_ + plant_.hip(q_).x());
+}
+
+bool Simulator::check_contact() noexcept {
+  Vec5 ddq;
+  if (plant_.forward_dynamics(q_, dq_, u_ + disturbance_, ddq) != Status::kOk) {
+    end(Outcome::kSolverFailure, "plant mass matrix not positive definite");
+    return false;
+  }
+  const Vec2 F = plant_.stance_force(q_, dq_, ddq);
+  char buf[160];
+  if (F.y() < 0) {
+    std::snprintf(buf, sizeof buf, "stance foot would need to pull on the ground (F_n = %.3g N at t = %.4f s)", F.y(), t_);
+    end(Outcome::kFell, buf);
+    return false;
+  }
+  if (opt_.enforce_friction && std::abs(F.x()) > opt_.friction * F.y()) {
+    std::snprintf(buf, sizeof buf, "stance foot would slip (|F_t|/F_n = %.3g > mu at t = %.4f s)", std::abs(F.x()) / F.y(), t_);
+    end(Outcome::kFell, buf);
+    return false;
+  }
+  if (t_ - t_step_start_ > opt_.max_step_factor * nominal_period_) {
+    std::snprintf(buf, sizeof buf, "step %d lasted longer than %.3g s (%.3g x the gait period)", steps_completed(),
+                  opt_.max_step_factor * nominal_period_, opt_.max_step_factor);
+    end(Outcome::kFell, buf);
+    return false;
+  }
+  return true;
+}
+
+void Simulator::handle_root(const int* which) noexcept {
+  for (int i = 1; i < kRoots; ++i) {
+    if (which[i] != 0) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "%s at t = %.4f s in step %d", kFallRoot[i], t_, steps_completed());
+      record();
+      end(Outcome::kFell, buf);
+      return;
+    }
+  }
+  if (which[0] == 0) return;
+  if (plant_.swing_foot(q_).x() <= 0.0) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "swing foot hit the ground behind the stance foot at t = %.4f s in step %d", t_,
+                  steps_completed());
+    record();
+    end(Outcome::kFell, buf);
+    return;
+  }
+  apply_impact();
+}
+
+void Simulator::apply_impact() noexcept {
+  record();  // pre-impact side, with the held torque
+  StepRecord rec;
+  rec.index = steps_completed();
+  rec.t_start = t_step_start_;
+  rec.t_impact = t_;
+  rec.period = t_ - t_step_start_;
+  rec.length = plant_.swing_foot(q_).x();
+  rec.q_minus = q_;
+  rec.dq_minus = dq_;
+  Vec4 scratch;
+  if (controller_.compute(q_, dq_, scratch) == Status::kOk) rec.lyapunov_before = controller_.lyapunov();
+  const ImpactResult imp = plant_.impact(q_, dq_);
+  rec.impulse = imp.impulse;
+  rec.liftoff_velocity = imp.liftoff_velocity;
+  char buf[200];
+  if (imp.status != Status::kOk) {
+    end(Outcome::kInvalidImpact, "impact map singular");
+    return;
+  }
+  if (imp.impulse.y() <= 0) {
+    std::snprintf(buf, sizeof buf, "negative normal impulse (%.3g N s) at the impact of step %d", imp.impulse.y(), rec.index);
+    end(Outcome::kInvalidImpact, buf);
+    return;
+  }
+  if (imp.liftoff_velocity.y() <= 0) {
+    std::snprintf(buf, sizeof buf, "the old stance foot would not lift off (vz = %.3g m/s) at the impact of step %d",
+                  imp.liftoff_velocity.y(), rec.index);
+    end(Outcome::kInvalidImpact, buf);
+    return;
+  }
+  if (opt_.enforce_friction && std::abs(imp.impulse.x()) > opt_.friction * imp.impulse.y()) {
+    std::snprintf(buf, sizeof buf, "impact impulse outside the friction cone (|I_t|/I_n = %.3g) at step %d",
+                  std::abs(imp.impulse.x()) / imp.impulse.y(), rec.index);
+    end(Outcome::kInvalidImpact, buf);
+    return;
+  }
+  foot_x_ += rec.length;
+  q_ = imp.q_plus;
+  dq_ = imp.dq_plus;
+  rec.q_plus = q_;
+  rec.dq_plus = dq_;
+  t_step_start_ = t_;
+  if (!sample_control()) return;
+  rec.lyapunov_after = controller_.lyapunov();
+  steps_.push_back(rec);
+  record();  // post-impact side
+  if (steps_completed() >= opt_.steps) end(Outcome::kCompleted, "completed " + std::to_string(opt_.steps) + " steps");
+}
+
+Outcome Simulator::advance_to(double t_target) noexcept {
+  const bool zoh = opt_.control_period > 0.0;
+  double x[kStateSize];
+  while (outcome_ == Outcome::kRunning && t_ < t_target) {
+    double t_stop = zoh ? t_next_sample_ : t_next_output_;
+    const bool at_check = t_stop <= t_target;
+    if (!at_check) t_stop = t_target;
+    Eigen::Map<Vec5> xq(x), xdq(x + 5);
+    xq = q_;
+    xdq = dq_;
+    if (need_reset_) {
+      if (solver_.reset(t_, x) != Status::kOk) {
+        end(Outcome::kSolverFailure, "CVodeReInit failed");
+        break;
+      }
+      need_reset_ = false;
+    }
+    const OdeSolver::Result r = solver_.advance(t_stop, x);
+    t_ = r.t;
+    q_ = xq;
+    dq_ = xdq;
+    if (r.status != Status::kOk) {
+      solver_flag_ = r.flag;
+      end(Outcome::kSolverFailure, std::string("CVODE failed (flag ") + std::to_string(r.flag) + "): " + solver_.last_message());
+      break;
+    }
+    if (r.root) {
+      handle_root(r.roots_found);
+      continue;
+    }
+    if (!at_check || t_ < t_stop) continue;  // reached a communication point only
+    if (!check_contact()) {
+      record();
+      break;
+    }
+    if (zoh) {
+      ++sample_index_;
+      t_next_sample_ = static_cast<double>(sample_index_ + 1) * opt_.control_period;
+      if (!sample_control()) break;
+      record();
+    } else {
+      ++sample_index_;
+      t_next_output_ = static_cast<double>(sample_index_ + 1) * opt_.output_period;
+      Vec4 u;
+      if (controller_.compute(q_, dq_, u) == Status::kOk) u_ = u;
+      record();
+    }
+  }
+  return outcome_;
+}
+
+Outcome Simulator::run() noexcept { return advance_to(std::numeric_limits<double>::infinity()); }
+
+}  // namespace bipedpbc

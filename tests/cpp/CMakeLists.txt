@@ -1,0 +1,36 @@
+# GoogleTest suite of the C++ library (Debian's libgtest-dev), and a test that builds the
+# downstream project examples/cpp against the installed package.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_executable(bipedpbc_tests
+  test_model.cpp
+  test_hamiltonian.cpp
+  test_impact.cpp
+  test_ode.cpp
+  test_parameters.cpp
+  test_no_malloc.cpp
+)
+target_link_libraries(bipedpbc_tests PRIVATE bipedpbc::bipedpbc GTest::gtest_main)
+target_compile_options(bipedpbc_tests PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
+# One ctest test per TEST(); each runs in its own process, so an Eigen malloc-guard abort
+# fails only that test.
+gtest_discover_tests(bipedpbc_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+
+# find_package(bipedpbc) from a clean prefix: install the cpp component of this build tree,
+# then configure, build and run examples/cpp with the same generator and compiler.
+set(_example_work ${CMAKE_CURRENT_BINARY_DIR}/example_find_package)
+add_test(NAME example_find_package
+  COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${bipedpbc_BINARY_DIR}
+    -DSOURCE_DIR=${bipedpbc_SOURCE_DIR}/examples/cpp
+    -DWORK_DIR=${_example_work}
+    -DCONFIG=$<CONFIG>
+    "-DGENERATOR=${CMAKE_GENERATOR}"
+    -DMAKE_PROGRAM=${CMAKE_MAKE_PROGRAM}
+    -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+    -DEigen3_DIR=${Eigen3_DIR}
+    -DSUNDIALS_DIR=${SUNDIALS_DIR}
+    -Dnlohmann_json_DIR=${nlohmann_json_DIR}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/example_find_package.cmake)
+set_tests_properties(example_find_package PROPERTIES TIMEOUT 300)

@@ -1,0 +1,122 @@
+// The CVODE wrapper on the passive robot (u = 0, stance foot pinned, no ground): energy is
+// conserved with both methods, and root finding stops at a falling hip-height crossing.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "test_util.hpp"
+
+namespace bipedpbc {
+namespace {
+
+// User data of the callbacks: the model and the hip height of the root function.
+struct Passive {
+  Model model;
+  double hip_height = 0.6;
+};
+
+// x = (q, dq); never throws (the OdeRhs type requires noexcept).
+int passive_rhs(double, const double* x, double* dx, void* user) noexcept {
+  const Model& model = static_cast<const Passive*>(user)->model;
+  const Vec5 q = Eigen::Map<const Vec5>(x), dq = Eigen::Map<const Vec5>(x + 5);
+  Vec5 ddq;
+  if (model.forward_dynamics(q, dq, Vec4::Zero(), ddq) != Status::kOk) return -1;
+  Eigen::Map<Vec5>{dx} = dq;
+  Eigen::Map<Vec5>{dx + 5} = ddq;
+  return 0;
+}
+
+// g0: hip height minus the threshold (masked to falling crossings);
+// g1 = t - 0.01 rises only, so a -1 direction must mask it.
+int hip_roots(double t, const double* x, double* g, void* user) noexcept {
+  const Passive& p = *static_cast<const Passive*>(user);
+  g[0] = p.model.hip(Eigen::Map<const Vec5>(x)).y() - p.hip_height;
+  g[1] = t - 0.01;
+  return 0;
+}
+
+Eigen::Matrix<double, 10, 1> initial_state() {
+  test::Random rng;
+  Eigen::Matrix<double, 10, 1> x;
+  x.head<5>() = rng.vec5(-0.3, 0.3);
+  x.tail<5>() = rng.vec5(-2, 2);
+  return x;
+}
+
+// Largest |E(t) - E(0)| / |E(0)| over 3 s, sampled every 0.05 s.
+double max_energy_drift(OdeOptions::Method method, double rtol) {
+  Passive user;
+  OdeOptions options;
+  options.method = method;
+  options.rtol = options.atol = rtol;
+  OdeSolver solver(10, &passive_rhs, &user, options);
+  Eigen::Matrix<double, 10, 1> x = initial_state();
+  const double e0 = user.model.energy(x.head<5>(), x.tail<5>());
+  EXPECT_GT(std::abs(e0), 100.0);  // ~ m g h of the upright robot: a meaningful scale
+  EXPECT_EQ(solver.reset(0.0, x.data()), Status::kOk);
+  double drift = 0;
+  for (int k = 1; k <= 60; ++k) {
+    const OdeSolver::Result r = solver.advance(0.05 * k, x.data());
+    EXPECT_EQ(r.status, Status::kOk) << solver.last_message();
+    EXPECT_DOUBLE_EQ(r.t, 0.05 * k);
+    drift = std::max(drift, std::abs(user.model.energy(x.head<5>(), x.tail<5>()) - e0) / std::abs(e0));
+  }
+  return drift;
+}
+
+// CVODE bounds the local error per step by ~rtol; over the 2500 (Adams) to 5000 (BDF) steps of
+// this fast passive motion (|dq| reaches 60 rad/s) the global error can grow to ~steps x rtol,
+// hence a bound of 1e4 rtol. Measured with SUNDIALS 6.4: 260 rtol (Adams), 400 rtol (BDF).
+constexpr double kRtol = 1e-10;
+
+TEST(OdeSolver, PassiveEnergyIsConservedWithAdams) {
+  EXPECT_LT(max_energy_drift(OdeOptions::Method::kAdams, kRtol), 1e4 * kRtol);
+}
+
+TEST(OdeSolver, PassiveEnergyIsConservedWithBdf) {
+  EXPECT_LT(max_energy_drift(OdeOptions::Method::kBdf, kRtol), 1e4 * kRtol);
+}
+
+TEST(OdeSolver, StopsAtAFallingHipHeightRoot) {
+  Passive user;
+  OdeSolver solver(10, &passive_rhs, &user, OdeOptions{}, 2, &hip_roots);
+  const int directions[2] = {-1, -1};
+  ASSERT_EQ(solver.set_root_direction(directions), Status::kOk);
+  // Nearly upright (hip at 0.8 m) and tipping forward.
+  Eigen::Matrix<double, 10, 1> x0 = Eigen::Matrix<double, 10, 1>::Zero();
+  x0[4] = 0.5;
+  Eigen::Matrix<double, 10, 1> x = x0;
+  ASSERT_EQ(solver.reset(0.0, x.data()), Status::kOk);
+  const OdeSolver::Result r = solver.advance(3.0, x.data());
+  ASSERT_EQ(r.status, Status::kOk) << solver.last_message();
+  ASSERT_TRUE(r.root);
+  EXPECT_EQ(r.flag, 2);
+  EXPECT_EQ(r.roots_found[0], -1);  // g0 falling
+  EXPECT_EQ(r.roots_found[1], 0);   // g1 rose at t = 0.01 but is masked
+  EXPECT_GT(r.t, 0.01);
+  EXPECT_LT(r.t, 3.0);
+  const Vec5 q = x.head<5>(), dq = x.tail<5>();
+  EXPECT_NEAR(user.model.hip(q).y(), user.hip_height, 1e-9);
+  EXPECT_LT(user.model.hip(q + 1e-3 * dq).y(), user.model.hip(q).y());  // really falling
+
+  // The returned state belongs to the returned time: integrate to r.t without roots.
+  OdeSolver plain(10, &passive_rhs, &user);
+  Eigen::Matrix<double, 10, 1> y = x0;
+  ASSERT_EQ(plain.reset(0.0, y.data()), Status::kOk);
+  ASSERT_EQ(plain.advance(r.t, y.data()).status, Status::kOk);
+  EXPECT_LT((y - x).norm(), 1e-7 * y.norm());
+}
+
+TEST(OdeSolver, RejectsInvalidSetUp) {
+  Passive user;
+  EXPECT_THROW(OdeSolver(0, &passive_rhs, &user), Error);
+  EXPECT_THROW(OdeSolver(10, nullptr, &user), Error);
+  EXPECT_THROW(OdeSolver(10, &passive_rhs, &user, OdeOptions{}, 1, nullptr), Error);
+  OdeOptions bad;
+  bad.rtol = 0;
+  EXPECT_THROW(OdeSolver(10, &passive_rhs, &user, bad), Error);
+}
+
+}  // namespace
+}  // namespace bipedpbc
