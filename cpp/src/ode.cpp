@@ -93,6 +93,9 @@ Status OdeSolver::reset(double t0, const double* x0) noexcept {
   N_Vector y = static_cast<N_Vector>(y_);
   std::memcpy(N_VGetArrayPointer(y), x0, sizeof(double) * n_);
   message_[0] = '\0';
+  long v = 0;
+  if (CVodeGetNumSteps(mem_, &v) == CV_SUCCESS) steps_before_ += v;
+  if (CVodeGetNumRhsEvals(mem_, &v) == CV_SUCCESS) rhs_before_ += v;
   return CVodeReInit(mem_, t0, y) == CV_SUCCESS ? Status::kOk : Status::kSolverFailure;
 }
 
@@ -124,13 +127,13 @@ OdeSolver::Result OdeSolver::advance(double t_out, double* x) noexcept {
 long OdeSolver::steps() const noexcept {
   long v = 0;
   CVodeGetNumSteps(mem_, &v);
-  return v;
+  return steps_before_ + v;
 }
 
 long OdeSolver::rhs_evaluations() const noexcept {
   long v = 0;
   CVodeGetNumRhsEvals(mem_, &v);
-  return v;
+  return rhs_before_ + v;
 }
 
 }  // namespace bipedpbc

@@ -53,7 +53,37 @@ json write_link(const Link& l) {
   return json{{"mass", l.mass}, {"length", l.length}, {"com", l.com}, {"inertia", l.inertia}};
 }
 
+// splitmix64 (Steele, Lea, Flood 2014): tiny, portable and fully specified.
+std::uint64_t splitmix64(std::uint64_t& state) {
+  std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
 }  // namespace
+
+Parameters Parameters::perturbed(double fraction, std::uint64_t seed, Uncertainty distribution, bool lengths) const {
+  if (!std::isfinite(fraction) || fraction < 0 || fraction >= 1)
+    throw Error("uncertainty fraction must be in [0, 1), got " + std::to_string(fraction));
+  Parameters p = *this;
+  std::uint64_t state = seed;
+  auto draw = [&]() {
+    const double unit = static_cast<double>(splitmix64(state) >> 11) * 0x1.0p-53;  // [0, 1)
+    return distribution == Uncertainty::kSigns ? (unit < 0.5 ? -1.0 : 1.0) : 2.0 * unit - 1.0;
+  };
+  double* fields[] = {&p.torso.mass, &p.femur.mass, &p.tibia.mass, &p.torso.inertia, &p.femur.inertia,
+                      &p.tibia.inertia, &p.torso.com, &p.femur.com, &p.tibia.com,
+                      &p.torso.length, &p.femur.length, &p.tibia.length};
+  const int n = lengths ? 12 : 9;
+  for (int i = 0; i < n; ++i) *fields[i] *= 1.0 + fraction * draw();
+  try {
+    p.validate();
+  } catch (const Error& e) {
+    throw Error(std::string("perturbed parameters are invalid (") + e.what() + ")");
+  }
+  return p;
+}
 
 void Parameters::validate() const {
   check_link(torso, "torso");

@@ -61,6 +61,14 @@ void bind_model(py::module_& m) {
       .def("to_json", &Parameters::to_json)
       .def("save", [](const Parameters& p, const py::object& path) { p.save(py::str(path)); }, "path"_a)
       .def("validate", &Parameters::validate)
+      .def("perturbed", [](const Parameters& p, double fraction, std::uint64_t seed, const std::string& distribution,
+                           bool lengths) {
+             if (distribution != "signs" && distribution != "uniform")
+               throw py::value_error("distribution must be 'signs' or 'uniform', got '" + distribution + "'");
+             return p.perturbed(fraction, seed, distribution == "signs" ? Uncertainty::kSigns : Uncertainty::kUniform,
+                                lengths);
+           }, "fraction"_a, "seed"_a, "distribution"_a = "signs", "lengths"_a = false,
+           "Parameters scaled by (1 + fraction * s_i), s_i seeded (docs/uncertainty.md).")
       .def_property_readonly("total_mass", &Parameters::total_mass)
       .def_readwrite("torso", &Parameters::torso)
       .def_readwrite("femur", &Parameters::femur)

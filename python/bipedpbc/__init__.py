@@ -7,15 +7,23 @@ live in this package.
 from importlib import resources as _resources
 
 from ._core import (  # noqa: F401
+    Controller,
     Error,
     Gait,
     HzdAnalysis,
+    IdaPbc,
     ImpactResult,
+    IoLinearization,
     Link,
     Model,
+    Outcome,
     Parameters,
+    PassivityHzd,
     PhForm,
+    SimulationOptions,
+    Simulator,
     Status,
+    StepRecord,
     ZeroDynamics,
     __version__,
     bezier,
@@ -32,5 +40,10 @@ def _default_gait() -> Gait:
 
 Gait.default = staticmethod(_default_gait)
 
-__all__ = ["Error", "Gait", "HzdAnalysis", "ImpactResult", "Link", "Model", "Parameters", "PhForm",
-           "Status", "ZeroDynamics", "__version__", "bezier"]
+from .simulation import (  # noqa: E402
+    CONTROLLERS, DEFAULT_GAINS, SimulationResult, make_controller, off_orbit_state, orbit_state, simulate)
+
+__all__ = ["Controller", "Error", "Gait", "HzdAnalysis", "IdaPbc", "ImpactResult", "IoLinearization", "Link",
+           "Model", "Outcome", "Parameters", "PassivityHzd", "PhForm", "SimulationOptions", "Simulator", "Status",
+           "StepRecord", "ZeroDynamics", "__version__", "bezier", "CONTROLLERS", "DEFAULT_GAINS", "SimulationResult",
+           "make_controller", "off_orbit_state", "orbit_state", "simulate"]

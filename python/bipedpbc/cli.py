@@ -97,6 +97,28 @@ def cmd_design_gait(args) -> int:
     return 0 if all(c["ok"] for c in checks.values()) else 1
 
 
+def cmd_simulate(args) -> int:
+    from . import Gait, make_controller, simulate
+    from .plots import case_study_figures
+
+    gait = Gait.load(args.gait) if args.gait else Gait.default()
+    plant = Model(gait.parameters)
+    controller_model = plant
+    if args.uncertainty:
+        from .studies import uncertain_model
+        controller_model = uncertain_model(gait.parameters, args.uncertainty, args.seed)
+    controller = make_controller(args.controller, controller_model, gait)
+    result = simulate(controller, plant=plant, steps=args.steps, control_period=args.control_period)
+    out = result.save(args.out)
+    if not args.no_figures:
+        case_study_figures(result, controller, plant, out)
+    last = result.steps[-1] if result.steps else None
+    print(f"{args.controller}: {result.status} ({result.reason}); {len(result.steps)} steps in {result.wall_time * 1e3:.0f} ms"
+          + (f"; last step T = {last['period']:.4f} s, S = {last['length']:.4f} m" if last else ""))
+    print(f"wrote {out / 'summary.json'}, {out / 'trajectory.npz'}" + ("" if args.no_figures else " and figures"))
+    return 0 if result.status == "completed" else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="bipedpbc", description=__doc__)
     ap.add_argument("--version", action="version", version=f"bipedpbc {__version__}")
@@ -120,6 +142,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-iter", type=int, default=300, help="SLSQP iterations per attempt")
     p.add_argument("--out", default="gait.json", help="output gait file (default gait.json)")
     p.set_defaults(func=cmd_design_gait)
+    p = sub.add_parser("simulate", help="simulate the closed-loop walker")
+    p.add_argument("--controller", choices=["ida-pbc", "pbc", "io-lin"], default="ida-pbc")
+    p.add_argument("--steps", type=int, default=20)
+    p.add_argument("--uncertainty", type=float, default=0.0, metavar="D",
+                   help="relative error of the controller's model parameters (e.g. 0.4)")
+    p.add_argument("--seed", type=int, default=0, metavar="K", help="seed of the uncertainty draw")
+    p.add_argument("--control-period", type=float, default=1e-3, help="zero-order hold [s]; 0 = continuous")
+    p.add_argument("--gait", metavar="FILE", help="gait file (default: the shipped RABBIT gait)")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("--out", required=True, help="output folder")
+    p.set_defaults(func=cmd_simulate)
     p = with_params(sub.add_parser("reproduce", help="the main job: the paper's case studies and figures"))
     p.add_argument("--out", default="results", help="output folder (default: results)")
     p.add_argument("--gait", metavar="FILE", help="gait file (default: the shipped RABBIT gait)")

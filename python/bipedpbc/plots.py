@@ -134,3 +134,129 @@ def gait_figures(model: Model, gait, outdir: Path, prefix: str = "gait") -> dict
     fig.savefig(paths["snapshots"], dpi=110)
     plt.close(fig)
     return paths
+
+
+def tracking_errors(controller, q: np.ndarray, dq: np.ndarray) -> dict:
+    """Per-sample q~ (= y), p~ (IDA-PBC only) and the Lyapunov value, evaluated by the
+    controller itself at the recorded states."""
+    n = len(q)
+    out = {"q_tilde": np.zeros((n, 4)), "p_tilde": np.full((n, 4), np.nan), "lyapunov": np.zeros(n)}
+    has_p = hasattr(controller, "p_tilde")
+    for i in range(n):
+        controller.torque(q[i], dq[i])
+        out["q_tilde"][i] = controller.output
+        out["lyapunov"][i] = controller.lyapunov
+        if has_p:
+            out["p_tilde"][i] = controller.p_tilde
+    return out
+
+
+def _first_steps(result, n_steps: int) -> np.ndarray:
+    return result.step < n_steps
+
+
+def _step_markers(ax, result, n_steps: int):
+    for s in result.steps[:n_steps]:
+        ax.axvline(s["t_impact"], color="0.8", lw=0.8, zorder=0)
+
+
+LYAPUNOV_NAME = {"ida-pbc": "H_d", "pbc": "V", "io-lin": "|y|²"}
+
+
+def case_study_figures(result, controller, model: Model, outdir: Path, prefix: str = "",
+                       n_steps_shown: int = 4, title: str = "") -> dict:
+    """The paper's figures for one run: limit cycles of q1 and q5 (Fig. 2), step period and length
+    (Fig. 3), the Lyapunov value in swing and at impacts (Fig. 4; Fig. 7/8 for case study II), q~
+    (Fig. 5) and p~ (Fig. 6, IDA-PBC). Returns {name: path}."""
+    from ._core import ZeroDynamics
+
+    plt = _pyplot()
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    gait = controller.gait
+    orbit = ZeroDynamics(model, gait, 64).sample(401)
+    err = tracking_errors(controller, result.q, result.dq)
+    lname = LYAPUNOV_NAME.get(result.controller, "Lyapunov")
+    head = (title + ": ") if title else ""
+    paths = {}
+
+    def save(fig, name):
+        fig.tight_layout()
+        paths[name] = outdir / f"{prefix}{name}.png"
+        fig.savefig(paths[name], dpi=110)
+        plt.close(fig)
+
+    # Fig. 2: limit cycles
+    fig, axes = plt.subplots(1, 2, figsize=(9, 4))
+    for ax, j, lab in ((axes[0], 0, "q1"), (axes[1], 4, "q5")):
+        ax.plot(result.q[:, j], result.dq[:, j], color="tab:blue", lw=0.8, label="simulation")
+        ax.plot(orbit["q"][:, j], orbit["dq"][:, j], "r:", lw=2, label="target orbit")
+        ax.plot(result.q[0, j], result.dq[0, j], "o", color="tab:green", label="initial condition")
+        ax.set_xlabel(f"{lab} [rad]")
+        ax.set_ylabel(f"d{lab}/dt [rad/s]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"{head}limit cycles of q1 and q5 ({result.controller})")
+    save(fig, "fig2_limit_cycles")
+
+    # Fig. 3: period and length per step
+    idx = np.arange(1, len(result.steps) + 1)
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
+    axes[0].bar(idx, [s["period"] for s in result.steps], color="tab:blue")
+    axes[0].axhline(gait.period, color="r", lw=1.5)
+    axes[0].set_ylabel("step period T [s]")
+    axes[1].bar(idx, [s["length"] for s in result.steps], color="tab:blue")
+    axes[1].axhline(gait.step_length, color="r", lw=1.5)
+    axes[1].set_ylabel("step length S [m]")
+    for ax in axes:
+        ax.set_xlabel("step")
+        ax.grid(alpha=0.3, axis="y")
+    lo = min(s["period"] for s in result.steps) if result.steps else gait.period
+    axes[0].set_ylim(min(lo, gait.period) * 0.9, None)
+    axes[1].set_ylim(gait.step_length * 0.8, None)
+    fig.suptitle(f"{head}step period and length ({result.controller})")
+    save(fig, "fig3_period_length")
+
+    # Fig. 4: Lyapunov value in swing (first steps) and at every impact
+    sel = _first_steps(result, n_steps_shown)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    axes[0].semilogy(result.t[sel], np.maximum(err["lyapunov"][sel], 1e-30), color="tab:blue")
+    _step_markers(axes[0], result, n_steps_shown)
+    axes[0].set_xlabel("t [s]")
+    axes[0].set_ylabel(lname)
+    axes[0].set_title(f"(a) {lname}, first {n_steps_shown} steps")
+    after = [max(s["lyapunov_at_impact"], 1e-30) for s in result.steps]
+    before = [max(s["lyapunov_before_impact"], 1e-30) for s in result.steps]
+    axes[1].semilogy(idx, after, "o-", color="tab:blue", label="right after the impact")
+    axes[1].semilogy(idx, before, "s--", color="tab:orange", ms=4, label="right before")
+    axes[1].set_xlabel("impact")
+    axes[1].set_ylabel(lname)
+    axes[1].set_title(f"(b) {lname} at each impact")
+    axes[1].legend(fontsize=8)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"{head}{lname} ({result.controller})")
+    save(fig, "fig4_lyapunov")
+
+    # Figs. 5 and 6: q~ and p~
+    for name, key, sym in (("fig5_q_tilde", "q_tilde", "q̃"), ("fig6_p_tilde", "p_tilde", "p̃")):
+        data = err[key]
+        if np.all(np.isnan(data)):
+            continue
+        fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+        for i in range(4):
+            axes[0].plot(result.t[sel], data[sel, i], lw=1, label=f"{sym}{i + 1}")
+        _step_markers(axes[0], result, n_steps_shown)
+        axes[0].set_xlabel("t [s]")
+        axes[0].set_title(f"(a) {sym}, first {n_steps_shown} steps")
+        axes[0].legend(fontsize=8)
+        # norm at each impact (post-impact sample: the first sample of each new step)
+        post = [np.flatnonzero(result.step == k + 1)[0] for k in range(len(result.steps)) if np.any(result.step == k + 1)]
+        axes[1].semilogy(np.arange(1, len(post) + 1), np.maximum(np.linalg.norm(data[post], axis=1), 1e-30), "o-")
+        axes[1].set_xlabel("impact")
+        axes[1].set_title(f"(b) |{sym}| right after each impact")
+        for ax in axes:
+            ax.grid(alpha=0.3)
+        fig.suptitle(f"{head}{sym} ({result.controller})")
+        save(fig, name)
+    return paths

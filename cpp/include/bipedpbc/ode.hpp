@@ -46,7 +46,7 @@ class OdeSolver {
   /// Integrates towards t_out without stepping past it; x receives the state at the time reached.
   Result advance(double t_out, double* x) noexcept;
 
-  /// Cumulative counters since construction.
+  /// Cumulative counters since construction (CVODE's own restart at each reset()).
   long steps() const noexcept;
   long rhs_evaluations() const noexcept;
   /// The last message CVODE reported (empty if none).
@@ -67,6 +67,7 @@ class OdeSolver {
   void* nls_ = nullptr;   // SUNNonlinearSolver
   void* A_ = nullptr;     // SUNMatrix (BDF)
   void* ls_ = nullptr;    // SUNLinearSolver (BDF)
+  long steps_before_ = 0, rhs_before_ = 0;  // counts of the runs before the last reset
   char message_[256] = {0};
   friend struct OdeCallbacks;
 };

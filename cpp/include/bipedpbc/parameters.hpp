@@ -1,6 +1,7 @@
 #pragma once
 // Physical parameters of a planar five-link biped with point feet: a torso and two identical
 // legs (femur + tibia). RABBIT (Chevallereau et al. 2003) is the default set.
+#include <cstdint>
 #include <string>
 
 namespace bipedpbc {
@@ -12,6 +13,12 @@ struct Link {
   double length = 0;   ///< m, > 0
   double com = 0;      ///< m, in [0, length]
   double inertia = 0;  ///< kg m^2 about the CoM, >= 0
+};
+
+/// How the relative errors s_i of a perturbed parameter set are drawn.
+enum class Uncertainty {
+  kSigns,    ///< s_i = +1 or -1 with equal probability: every parameter off by exactly the fraction
+  kUniform,  ///< s_i uniform in [-1, 1]
 };
 
 struct Parameters {
@@ -30,6 +37,13 @@ struct Parameters {
   void validate() const;
 
   double total_mass() const { return torso.mass + 2 * (femur.mass + tibia.mass); }
+
+  /// The uncertainty protocol (docs/uncertainty.md): every mass, inertia and CoM distance (and,
+  /// with `lengths`, every link length) is scaled by (1 + fraction * s_i), s_i drawn in that fixed
+  /// order from a splitmix64 stream seeded with `seed`, so C++, Python and the FMU agree bit for
+  /// bit. fraction in [0, 1). Throws Error if the result is invalid (e.g. a CoM off its link).
+  Parameters perturbed(double fraction, std::uint64_t seed, Uncertainty distribution = Uncertainty::kSigns,
+                       bool lengths = false) const;
 
   /// Reads a parameter file (JSON, format "bipedpbc-parameters" version 1; see docs/files.md).
   /// Throws Error on an unreadable, malformed or invalid file.
