@@ -99,6 +99,16 @@ Status OdeSolver::reset(double t0, const double* x0) noexcept {
   return CVodeReInit(mem_, t0, y) == CV_SUCCESS ? Status::kOk : Status::kSolverFailure;
 }
 
+Status OdeSolver::set_initial_step(double h) noexcept {
+  return CVodeSetInitStep(mem_, h) == CV_SUCCESS ? Status::kOk : Status::kSolverFailure;
+}
+
+double OdeSolver::last_step() const noexcept {
+  realtype h = 0.0;
+  CVodeGetLastStep(mem_, &h);
+  return h;
+}
+
 Status OdeSolver::set_root_direction(const int* directions) noexcept {
   int dir[8];
   for (int i = 0; i < n_roots_ && i < 8; ++i) dir[i] = directions[i];

@@ -242,6 +242,9 @@ Outcome Simulator::advance_to(double t_target) noexcept {
     xq = q_;
     xdq = dq_;
     if (need_reset_) {
+      // A small first step instead of CVODE's estimate, which costs extra RHS evaluations at
+      // every restart; the step-size controller grows it within the first steps.
+      solver_.set_initial_step(1e-3 * (zoh ? opt_.control_period : opt_.output_period));
       if (solver_.reset(t_, x) != Status::kOk) {
         end(Outcome::kSolverFailure, "CVodeReInit failed");
         break;

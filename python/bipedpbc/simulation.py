@@ -121,7 +121,7 @@ class SimulationResult:
 
 
 def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model] = None, steps: int = 20,
-             control_period: float = 1e-3, rtol: float = 1e-10, atol: float = 1e-10,
+             control_period: float = 1e-3, rtol: float = 1e-8, atol: float = 1e-8,
              enforce_friction: bool = False, friction: float = 0.6, record: bool = True) -> SimulationResult:
     """Simulates the closed loop for `steps` steps. The plant defaults to the gait's own robot
     (nominal); the controller keeps its own model. (q0, dq0) default to the off-orbit initial

@@ -33,6 +33,11 @@ class OdeSolver {
 
   /// Restarts the integration at (t0, x0) (multistep history is dropped).
   Status reset(double t0, const double* x0) noexcept;
+  /// First step size after the next reset() (0: CVODE estimates it, at the cost of extra
+  /// right-hand-side evaluations).
+  Status set_initial_step(double h) noexcept;
+  /// The step size CVODE used last (0 before the first step).
+  double last_step() const noexcept;
   /// Root directions: +1 only rising, -1 only falling, 0 both (default).
   Status set_root_direction(const int* directions) noexcept;
 

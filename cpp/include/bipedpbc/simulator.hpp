@@ -23,8 +23,8 @@ struct SimulationOptions {
   double control_period = 1e-3;  ///< s; 0 = continuous control (u evaluated in the RHS)
   double output_period = 1e-3;   ///< s; sampling of the record under continuous control
   int steps = 20;                ///< stop after this many impacts
-  double rtol = 1e-10;
-  double atol = 1e-10;
+  double rtol = 1e-8;            ///< CVODE tolerances (the default holds T and S to ~1e-6)
+  double atol = 1e-8;
   double max_step_factor = 3.0;  ///< a step longer than this times the gait period is a fall
   double backward_margin = 0.3;  ///< theta below theta+ - margin: walking backward (rad)
   bool enforce_friction = false; ///< friction beyond mu at the stance foot or impact ends the run
