@@ -140,7 +140,7 @@ bool Simulator::check_contact() noexcept {
   }
   const Vec2 F = plant_.stance_force(q_, dq_, ddq);
   char buf[160];
-  if (F.y() < 0) {
+  if (opt_.unilateral_contact && F.y() < 0) {
     std::snprintf(buf, sizeof buf, "stance foot would need to pull on the ground (F_n = %.3g N at t = %.4f s)", F.y(), t_);
     end(Outcome::kFell, buf);
     return false;

@@ -95,6 +95,7 @@ void bind_control(py::module_& m) {
       .def_readwrite("atol", &SimulationOptions::atol)
       .def_readwrite("max_step_factor", &SimulationOptions::max_step_factor)
       .def_readwrite("backward_margin", &SimulationOptions::backward_margin)
+      .def_readwrite("unilateral_contact", &SimulationOptions::unilateral_contact)
       .def_readwrite("enforce_friction", &SimulationOptions::enforce_friction)
       .def_readwrite("friction", &SimulationOptions::friction)
       .def_readwrite("record", &SimulationOptions::record)

@@ -69,3 +69,56 @@ def case_study_1(outdir: Path, gait: Optional[Gait] = None, steps: int = 20, poi
             say(f"  full-order Poincare map, {name}: spectral radius {a.spectral_radius:.6f}")
         report["controllers"][name] = entry
     return report
+
+
+CASE2_SEED = 1  # the uncertainty draw of case study II (signs protocol); the sweeps vary it
+# [6] with weak scalar gains (Kp = 400 I, Kd = 40 I): nominally it walks too, but it converges
+# far more slowly than IDA-PBC; run beside the tuned gains to show how much the comparison
+# depends on the unpublished gains of [6].
+WEAK_PBC_GAINS = {"Kp": 400.0, "Kd": 40.0}
+CASE2_CONTROLLERS = ("ida-pbc", "pbc", "pbc-weak")
+
+
+def case_study_2(outdir: Path, gait: Optional[Gait] = None, fractions=(0.1, 0.2, 0.3, 0.4), seed: int = CASE2_SEED,
+                 beyond: bool = True, steps: int = 20, unilateral_contact: bool = True,
+                 say: Callable[[str], None] = print, figure_prefix: str = "") -> dict:
+    """IDA-PBC and [6] (tuned gains, and weak ones) with the case-study-I gains against a wrong
+    controller model, at each fraction and then in steps of 0.1 beyond the last one until IDA-PBC
+    and tuned [6] both fail (or 0.9). Writes the paper's Fig. 7 (H_d of IDA-PBC at 40 %) and
+    Fig. 8 (V of [6] at 40 %, for both gain sets)."""
+    from .plots import lyapunov_figure, tracking_errors
+    from .studies import judge, uncertain_model
+
+    gait = gait or Gait.default()
+    plant = Model(gait.parameters)
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    todo = list(fractions)
+    rows = []
+    figs = {}
+    while todo:
+        frac = round(todo.pop(0), 6)
+        failed = 0
+        for name in CASE2_CONTROLLERS:
+            base, gains = ("pbc", WEAK_PBC_GAINS) if name == "pbc-weak" else (name, {})
+            controller = make_controller(base, uncertain_model(gait.parameters, frac, seed), gait, **gains)
+            result = simulate(controller, plant=plant, steps=steps, unilateral_contact=unilateral_contact)
+            verdict = judge(result.steps, steps, gait)
+            lyap = [s["lyapunov_at_impact"] for s in result.steps]
+            rows.append({"controller": name, "fraction": frac, "status": result.status, "reason": result.reason,
+                         "steps": len(result.steps), **verdict,
+                         "lyapunov_at_impacts": lyap,
+                         "increases_at_impacts": [i + 2 for i in range(len(lyap) - 1) if lyap[i + 1] > lyap[i] * 1.001]})
+            failed += name != "pbc-weak" and not verdict["success"]
+            say(f"  case study II, {name:7s} at {100 * frac:3.0f} %: {result.status}, {len(result.steps)} steps, "
+                f"success {verdict['success']}")
+            if abs(frac - 0.4) < 1e-9:
+                fig = figure_prefix + {"ida-pbc": "fig7_ida_pbc_40", "pbc": "fig8_pbc_40",
+                                       "pbc-weak": "fig8_pbc_weak_gains_40"}[name]
+                err = tracking_errors(controller, result.q, result.dq)
+                figs[fig] = lyapunov_figure(result, err["lyapunov"], outdir / f"{fig}.png",
+                                            f"Case study II, 40 % uncertainty: {name}").name
+                # the impact values come from the runs' own records: the figure redraws them
+        if beyond and not todo and failed < 2 and frac < 0.85:
+            todo.append(frac + 0.1)
+    return {"seed": seed, "unilateral_contact": unilateral_contact, "rows": rows, "figures": figs}

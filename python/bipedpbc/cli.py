@@ -51,30 +51,13 @@ def cmd_draw(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    """The main job. Today: the model summary, a drawing, and the shipped gait's analysis and
-    figures; the closed-loop case studies come with the controllers."""
-    from . import Gait, ZeroDynamics
-    from .gait_design import verify_gait
-    from .plots import gait_figures, save_robot_png
+    """The main job: the paper's case studies and figures, our sweeps, an animation, a report."""
+    from . import Gait
+    from .reproduce import reproduce
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    model = _model(args)
-    summary = model_summary(model)
-    (out / "model_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    save_robot_png(model, MID_STANCE, out / "robot.png")
-    print(f"bipedpbc {__version__}: RABBIT model, total mass {summary['total_mass_kg']:.1f} kg, "
-          f"theta at mid-stance {summary['theta']:+.3f} rad")
-    print(f"wrote {out / 'model_summary.json'} and {out / 'robot.png'}")
-    gait = Gait.load(args.gait) if args.gait else Gait.default()
-    hzd = ZeroDynamics(model, gait).analysis
-    checks = verify_gait(model, gait)
-    figures = gait_figures(model, gait, out)
-    (out / "gait_checks.json").write_text(json.dumps(checks, indent=2) + "\n")
-    print(f"gait: T = {hzd.period:.6f} s, S = {hzd.step_length:.6f} m, Poincare eigenvalue delta^2 = "
-          f"{hzd.delta2:.4f}; {sum(c['ok'] for c in checks.values())}/{len(checks)} design checks met")
-    print(f"wrote {out / 'gait_checks.json'} and {', '.join(p.name for p in figures.values())}")
-    print("not yet implemented: closed-loop case studies I and II, figures 2-8 (see the open issues)")
+    gait = Gait.load(args.gait) if args.gait else None
+    report = reproduce(Path(args.out), quick=args.quick, scheduler=args.scheduler, workers=args.workers, gait=gait)
+    print(f"report: {report}")
     return 0
 
 
@@ -153,9 +136,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=cmd_simulate)
-    p = with_params(sub.add_parser("reproduce", help="the main job: the paper's case studies and figures"))
+    p = sub.add_parser("reproduce", help="the main job: the paper's case studies and figures")
     p.add_argument("--out", default="results", help="output folder (default: results)")
     p.add_argument("--gait", metavar="FILE", help="gait file (default: the shipped RABBIT gait)")
+    p.add_argument("--quick", action="store_true", help="a minute-long smoke run (fewer cases)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (default: a local cluster)")
+    p.add_argument("--workers", type=int, help="local Dask worker processes (default: min(2, cores))")
     p.set_defaults(func=cmd_reproduce)
     return ap
 

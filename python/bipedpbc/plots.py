@@ -163,6 +163,36 @@ def _step_markers(ax, result, n_steps: int):
 LYAPUNOV_NAME = {"ida-pbc": "H_d", "pbc": "V", "io-lin": "|y|²"}
 
 
+def lyapunov_figure(result, lyapunov: np.ndarray, path: Path, title: str, n_steps_shown: int = 4) -> Path:
+    """(a) the Lyapunov value over the first steps, log scale; (b) its value right before and right
+    after every impact. The paper's Figs. 4, 7 and 8."""
+    plt = _pyplot()
+    lname = LYAPUNOV_NAME.get(result.controller, "Lyapunov")
+    sel = _first_steps(result, n_steps_shown)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    axes[0].semilogy(result.t[sel], np.maximum(lyapunov[sel], 1e-30), color="tab:blue")
+    _step_markers(axes[0], result, n_steps_shown)
+    axes[0].set_xlabel("t [s]")
+    axes[0].set_ylabel(lname)
+    axes[0].set_title(f"(a) {lname}, first {n_steps_shown} steps")
+    idx = np.arange(1, len(result.steps) + 1)
+    after = [max(s["lyapunov_at_impact"], 1e-30) for s in result.steps]
+    before = [max(s["lyapunov_before_impact"], 1e-30) for s in result.steps]
+    axes[1].semilogy(idx, after, "o-", color="tab:blue", label="right after the impact")
+    axes[1].semilogy(idx, before, "s--", color="tab:orange", ms=4, label="right before")
+    axes[1].set_xlabel("impact")
+    axes[1].set_ylabel(lname)
+    axes[1].set_title(f"(b) {lname} at each impact")
+    axes[1].legend(fontsize=8)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
+
+
 def case_study_figures(result, controller, model: Model, outdir: Path, prefix: str = "",
                        n_steps_shown: int = 4, title: str = "") -> dict:
     """The paper's figures for one run: limit cycles of q1 and q5 (Fig. 2), step period and length
@@ -218,25 +248,9 @@ def case_study_figures(result, controller, model: Model, outdir: Path, prefix: s
     save(fig, "fig3_period_length")
 
     # Fig. 4: Lyapunov value in swing (first steps) and at every impact
+    paths["fig4_lyapunov"] = lyapunov_figure(result, err["lyapunov"], outdir / f"{prefix}fig4_lyapunov.png",
+                                             f"{head}{lname} ({result.controller})", n_steps_shown)
     sel = _first_steps(result, n_steps_shown)
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
-    axes[0].semilogy(result.t[sel], np.maximum(err["lyapunov"][sel], 1e-30), color="tab:blue")
-    _step_markers(axes[0], result, n_steps_shown)
-    axes[0].set_xlabel("t [s]")
-    axes[0].set_ylabel(lname)
-    axes[0].set_title(f"(a) {lname}, first {n_steps_shown} steps")
-    after = [max(s["lyapunov_at_impact"], 1e-30) for s in result.steps]
-    before = [max(s["lyapunov_before_impact"], 1e-30) for s in result.steps]
-    axes[1].semilogy(idx, after, "o-", color="tab:blue", label="right after the impact")
-    axes[1].semilogy(idx, before, "s--", color="tab:orange", ms=4, label="right before")
-    axes[1].set_xlabel("impact")
-    axes[1].set_ylabel(lname)
-    axes[1].set_title(f"(b) {lname} at each impact")
-    axes[1].legend(fontsize=8)
-    for ax in axes:
-        ax.grid(alpha=0.3)
-    fig.suptitle(f"{head}{lname} ({result.controller})")
-    save(fig, "fig4_lyapunov")
 
     # Figs. 5 and 6: q~ and p~
     for name, key, sym in (("fig5_q_tilde", "q_tilde", "q̃"), ("fig6_p_tilde", "p_tilde", "p̃")):
@@ -260,3 +274,73 @@ def case_study_figures(result, controller, model: Model, outdir: Path, prefix: s
         fig.suptitle(f"{head}{sym} ({result.controller})")
         save(fig, name)
     return paths
+
+
+def success_rate_figure(rates: dict, path: Path, title: str = "Monte-Carlo robustness") -> Path:
+    """Success rate against the uncertainty fraction, one line per (controller, gain)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for key in sorted({(c, g) for c, g, _ in rates}, key=str):
+        xs = sorted(f for c, g, f in rates if (c, g) == key)
+        label = key[0] + (f" (gain {key[1]})" if key[1] not in ("", None) else "")
+        ax.plot(np.array(xs) * 100, [100 * rates[(key[0], key[1], f)] for f in xs], "o-", label=label)
+    ax.set_xlabel("model uncertainty δ [%]")
+    ax.set_ylabel("success rate [%]")
+    ax.set_ylim(-5, 105)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
+
+
+def gain_map_figure(rates: dict, controller: str, path: Path, gain_label: str = "R1 = R2 = r") -> Path:
+    """Success rate over (gain, uncertainty) for one controller, as a heat map."""
+    plt = _pyplot()
+    gains = sorted({g for c, g, _ in rates if c == controller})
+    fracs = sorted({f for c, _, f in rates if c == controller})
+    grid = np.array([[rates.get((controller, g, f), np.nan) for f in fracs] for g in gains])
+    fig, ax = plt.subplots(figsize=(6, 3.8))
+    im = ax.imshow(100 * grid, origin="lower", aspect="auto", cmap="viridis", vmin=0, vmax=100)
+    ax.set_xticks(range(len(fracs)), [f"{100 * f:.0f}" for f in fracs])
+    ax.set_yticks(range(len(gains)), [f"{g:g}" for g in gains])
+    for i in range(len(gains)):
+        for j in range(len(fracs)):
+            ax.text(j, i, f"{100 * grid[i, j]:.0f}", ha="center", va="center", color="w", fontsize=8)
+    ax.set_xlabel("model uncertainty δ [%]")
+    ax.set_ylabel(gain_label)
+    ax.set_title(f"{controller}: success rate [%]")
+    fig.colorbar(im, ax=ax)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
+
+
+def walking_animation(result, model: Model, path: Path, fps: int = 25, seconds: Optional[float] = None) -> Path:
+    """GIF of the robot walking (world frame: the stance foot advances at every impact)."""
+    plt = _pyplot()
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    t = result.t
+    end = t[-1] if seconds is None else min(t[-1], seconds)
+    frames = np.searchsorted(t, np.arange(0.0, end, 1.0 / fps))
+    foot_x = result.hip_x - np.array([model.hip(q)[0] for q in result.q])
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+
+    def draw(k):
+        i = frames[k]
+        ax.clear()
+        draw_robot(model, result.q[i], ax, offset_x=foot_x[i])
+        ax.axhline(0, color="k", lw=1)
+        ax.set_xlim(foot_x[i] - 1.0, foot_x[i] + 1.5)
+        ax.set_ylim(-0.05, 1.5)
+        ax.set_title(f"t = {t[i]:.2f} s, step {result.step[i] + 1}")
+        ax.set_xlabel("x [m]")
+
+    anim = FuncAnimation(fig, draw, frames=len(frames))
+    anim.save(path, writer=PillowWriter(fps=fps))
+    plt.close(fig)
+    return Path(path)

@@ -122,10 +122,13 @@ class SimulationResult:
 
 def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model] = None, steps: int = 20,
              control_period: float = 1e-3, rtol: float = 1e-8, atol: float = 1e-8,
-             enforce_friction: bool = False, friction: float = 0.6, record: bool = True) -> SimulationResult:
+             enforce_friction: bool = False, friction: float = 0.6, unilateral_contact: bool = True,
+             record: bool = True) -> SimulationResult:
     """Simulates the closed loop for `steps` steps. The plant defaults to the gait's own robot
     (nominal); the controller keeps its own model. (q0, dq0) default to the off-orbit initial
-    condition of the case studies. control_period = 0 means continuous control."""
+    condition of the case studies. control_period = 0 means continuous control. With
+    unilateral_contact=False a stance foot that would have to pull on the ground is not a fall
+    (the paper's simulations do not check it)."""
     gait = controller.gait
     plant = plant or Model(gait.parameters)
     if q0 is None or dq0 is None:
@@ -135,6 +138,7 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
     opt = SimulationOptions()
     opt.steps, opt.control_period, opt.rtol, opt.atol = steps, control_period, rtol, atol
     opt.enforce_friction, opt.friction, opt.record = enforce_friction, friction, record
+    opt.unilateral_contact = unilateral_contact
     sim = Simulator(plant, controller, opt)
     sim.reset(q0, dq0)
     started = time.perf_counter()
@@ -153,5 +157,5 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
         steps=records, solver_flag=sim.solver_flag, solver_steps=sim.solver_steps,
         rhs_evaluations=sim.rhs_evaluations, wall_time=wall,
         settings={"steps": steps, "control_period": control_period, "rtol": rtol, "atol": atol,
-                  "enforce_friction": enforce_friction, "friction": friction,
+                  "enforce_friction": enforce_friction, "friction": friction, "unilateral_contact": unilateral_contact,
                   "q0": np.asarray(q0, float).tolist(), "dq0": np.asarray(dq0, float).tolist()})

@@ -1,7 +1,29 @@
-"""Robustness studies: the controller's model is wrong, the plant is nominal."""
+"""Robustness studies: the controller's model is wrong, the plant is nominal (docs/uncertainty.md).
+
+`run_case` is one closed-loop run, a pure function of its arguments (so a rerun with the same seed
+gives the same row); `sweep` spreads many of them over processes with Dask: a local cluster on
+loopback by default, or an existing scheduler when its address is given.
+"""
 from __future__ import annotations
 
-from ._core import Model, Parameters
+import csv
+import logging
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Dict, Iterable, List, Optional, Sequence
+
+import numpy as np
+
+from ._core import Gait, Model, Parameters
+
+# What counts as a success (docs/uncertainty.md): all steps done, the last steps near the
+# targets, and the Lyapunov value at the impacts not growing over the last impacts.
+PERIOD_TOLERANCE = 0.02       # relative, last 5 steps
+LENGTH_TOLERANCE = 0.02
+LYAPUNOV_GROWTH = 1.05        # value at the last impact <= this x value 10 impacts earlier ...
+LYAPUNOV_FLOOR = 1e-3         # ... or below this (hold floor and noise are far below it)
 
 
 def uncertain_model(parameters: Parameters, fraction: float, seed: int, distribution: str = "signs",
@@ -9,3 +31,140 @@ def uncertain_model(parameters: Parameters, fraction: float, seed: int, distribu
     """The controller's model under the uncertainty protocol of docs/uncertainty.md: every mass,
     inertia and CoM distance (and optionally length) scaled by (1 + fraction * s_i)."""
     return Model(parameters.perturbed(fraction, seed, distribution, lengths))
+
+
+def judge(steps: List[dict], requested: int, gait: Gait) -> Dict[str, object]:
+    """Success criteria of one run from its step records."""
+    last = steps[-5:]
+    t_err = max((abs(s["period"] - gait.period) / gait.period for s in last), default=np.inf)
+    s_err = max((abs(s["length"] - gait.step_length) / gait.step_length for s in last), default=np.inf)
+    lyap = [s["lyapunov_at_impact"] for s in steps]
+    if len(lyap) > 10:
+        ref = lyap[-11]
+    else:
+        ref = lyap[0] if lyap else np.inf
+    settled = bool(lyap) and (lyap[-1] <= LYAPUNOV_GROWTH * ref or lyap[-1] <= LYAPUNOV_FLOOR)
+    ok = len(steps) >= requested and t_err <= PERIOD_TOLERANCE and s_err <= LENGTH_TOLERANCE and settled
+    return {"success": bool(ok), "period_error": float(t_err), "length_error": float(s_err),
+            "lyapunov_settled": bool(settled)}
+
+
+def run_case(controller: str, fraction: float, seed: int, gain: Optional[float] = None,
+             distribution: str = "signs", steps: int = 20, control_period: float = 1e-3,
+             unilateral_contact: bool = True, gait_json: Optional[str] = None) -> Dict[str, object]:
+    """One closed-loop run with the controller's model perturbed by (fraction, seed). `gain`
+    scales the controller's gains: for ida-pbc R1 = R2 = gain; for pbc and io-lin it is the pole
+    frequency omega (Kp = omega^2 ..., Kd = 2 omega ...). Returns one table row."""
+    from .simulation import make_controller, pbc_gains, simulate
+
+    gait = Gait.from_json(gait_json) if gait_json else Gait.default()
+    plant = Model(gait.parameters)
+    row: Dict[str, object] = {"controller": controller, "fraction": fraction, "seed": seed,
+                              "gain": gain if gain is not None else "", "distribution": distribution,
+                              "unilateral_contact": unilateral_contact}
+    try:
+        model = uncertain_model(gait.parameters, fraction, seed, distribution)
+    except ValueError as e:
+        row.update(status="invalid_model", reason=str(e), steps=0, success=False, period_error=np.inf,
+                   length_error=np.inf, lyapunov_settled=False, lyapunov_first=np.nan, lyapunov_last=np.nan)
+        return row
+    gains = {}
+    if gain is not None:
+        if controller == "ida-pbc":
+            gains = {"R1": float(gain), "R2": float(gain)}
+        elif controller == "pbc":
+            kp, kd = pbc_gains(gait, float(gain))
+            gains = {"Kp": kp, "Kd": kd}
+        else:
+            gains = {"Kp": float(gain) ** 2, "Kd": 2.0 * float(gain)}
+    result = simulate(make_controller(controller, model, gait, **gains), plant=plant, steps=steps,
+                      control_period=control_period, unilateral_contact=unilateral_contact, record=False)
+    row.update(status=result.status, reason=result.reason, steps=len(result.steps),
+               lyapunov_first=result.steps[0]["lyapunov_at_impact"] if result.steps else np.nan,
+               lyapunov_last=result.steps[-1]["lyapunov_at_impact"] if result.steps else np.nan,
+               **judge(result.steps, steps, gait))
+    return row
+
+
+@dataclass
+class SweepSpec:
+    controllers: Sequence[str] = ("ida-pbc", "pbc")
+    fractions: Sequence[float] = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
+    draws: int = 10
+    seed: int = 2022
+    gains: Sequence[Optional[float]] = (None,)
+    distribution: str = "signs"
+    steps: int = 20
+    unilateral_contact: bool = True
+
+    def cases(self) -> List[dict]:
+        """Every run, in a fixed order. Draw k uses seed + k for every fraction, controller and
+        gain (common random numbers: the comparison sees the same parameter directions)."""
+        return [dict(controller=c, fraction=float(f), seed=self.seed + k, gain=g,
+                     distribution=self.distribution, steps=self.steps, unilateral_contact=self.unilateral_contact)
+                for c in self.controllers for g in self.gains for f in self.fractions for k in range(self.draws)]
+
+
+def _client(scheduler: Optional[str], workers: Optional[int]):
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        return Client(scheduler), None
+    n = workers or min(2, os.cpu_count() or 1)
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    return Client(cluster), cluster
+
+
+def sweep(spec: SweepSpec, scheduler: Optional[str] = None, workers: Optional[int] = None,
+          progress: bool = True, client=None) -> List[dict]:
+    """Runs every case of `spec` on Dask and returns the rows in the order of spec.cases()."""
+    from distributed import as_completed
+
+    cases = spec.cases()
+    own = client is None
+    if own:
+        client, cluster = _client(scheduler, workers)
+    try:
+        futures = [client.submit(run_case, **c, pure=False) for c in cases]
+        index = {f.key: i for i, f in enumerate(futures)}
+        rows: List[Optional[dict]] = [None] * len(cases)
+        bar = None
+        if progress:
+            from tqdm import tqdm
+            bar = tqdm(total=len(cases), desc="sweep", unit="run", file=sys.stderr)
+        for fut in as_completed(futures):
+            rows[index[fut.key]] = fut.result()
+            if bar:
+                bar.update(1)
+        if bar:
+            bar.close()
+    finally:
+        if own:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    return rows  # type: ignore[return-value]
+
+
+COLUMNS = ["controller", "gain", "fraction", "seed", "distribution", "unilateral_contact", "status", "steps", "success", "period_error",
+           "length_error", "lyapunov_settled", "lyapunov_first", "lyapunov_last", "reason"]
+
+
+def save_table(rows: Iterable[dict], path: Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()})
+    return path
+
+
+def success_rates(rows: Iterable[dict]) -> Dict[tuple, float]:
+    """{(controller, gain, fraction): success rate}."""
+    acc: Dict[tuple, List[bool]] = {}
+    for r in rows:
+        acc.setdefault((r["controller"], r["gain"], r["fraction"]), []).append(bool(r["success"]))
+    return {k: float(np.mean(v)) for k, v in acc.items()}

@@ -27,6 +27,7 @@ struct SimulationOptions {
   double atol = 1e-8;
   double max_step_factor = 3.0;  ///< a step longer than this times the gait period is a fall
   double backward_margin = 0.3;  ///< theta below theta+ - margin: walking backward (rad)
+  bool unilateral_contact = true;///< a stance foot that would need to pull on the ground is a fall
   bool enforce_friction = false; ///< friction beyond mu at the stance foot or impact ends the run
   double friction = 0.6;         ///< mu
   bool record = true;            ///< keep the trajectory samples
