@@ -30,10 +30,12 @@ void SimulationOptions::validate() const {
 
 namespace {
 constexpr int kStateSize = 10;
-constexpr int kRoots = 6;  // swing foot, hip, stance knee, swing knee, torso top, theta backward
+// swing foot, hip, stance knee, swing knee, torso top, theta backward, stance normal force
+constexpr int kRoots = 7;
 const char* const kFallRoot[kRoots] = {"", "hip below the ground", "stance knee below the ground",
                                        "swing knee below the ground", "torso below the ground",
-                                       "walking backward (theta fell below theta+ - margin)"};
+                                       "walking backward (theta fell below theta+ - margin)",
+                                       "stance foot would need to pull on the ground"};
 }  // namespace
 
 struct SimulatorCallbacks {
@@ -59,6 +61,17 @@ struct SimulatorCallbacks {
     g[3] = p.swing_knee.y();
     g[4] = p.torso_top.y();
     g[5] = s->plant_.theta(q) - (s->theta_plus_ - s->opt_.backward_margin);
+    g[6] = 1.0;  // positive: no event
+    if (s->opt_.unilateral_contact) {
+      // Normal force of the stance foot between control instants (its jumps at the instants, when
+      // the torque changes, are checked by check_contact).
+      const Eigen::Map<const Vec5> dq(x + 5);
+      Vec4 u = s->u_;
+      if (s->opt_.control_period == 0.0 && s->controller_.compute(q, dq, u) != Status::kOk) return -1;
+      Vec5 ddq;
+      if (s->plant_.forward_dynamics(q, dq, u + s->disturbance_, ddq) != Status::kOk) return -1;
+      g[6] = s->plant_.stance_force(q, dq, ddq).y();
+    }
     return 0;
   }
 };
@@ -72,7 +85,7 @@ Simulator::Simulator(const Model& plant, Controller& controller, const Simulatio
               &SimulatorCallbacks::roots),
       nominal_period_(controller.gait().period > 0 ? controller.gait().period : 1.0),
       theta_plus_(controller.gait().theta_plus) {
-  const int falling[kRoots] = {-1, -1, -1, -1, -1, -1};
+  const int falling[kRoots] = {-1, -1, -1, -1, -1, -1, -1};
   solver_.set_root_direction(falling);
   steps_.reserve(options.steps);
 }
@@ -182,8 +195,12 @@ void Simulator::handle_root(const int* which) noexcept {
 }
 
 void Simulator::apply_impact() noexcept {
-  record();  // pre-impact side, with the held torque
   StepRecord rec;
+  Vec4 u_now;
+  const bool ok_before = controller_.compute(q_, dq_, u_now) == Status::kOk;
+  if (ok_before) rec.lyapunov_before = controller_.lyapunov();
+  if (ok_before && opt_.control_period == 0.0) u_ = u_now;  // continuous control: the torque acting now
+  record();  // pre-impact side (with the held torque under a zero-order hold)
   rec.index = steps_completed();
   rec.t_start = t_step_start_;
   rec.t_impact = t_;
@@ -191,8 +208,6 @@ void Simulator::apply_impact() noexcept {
   rec.length = plant_.swing_foot(q_).x();
   rec.q_minus = q_;
   rec.dq_minus = dq_;
-  Vec4 scratch;
-  if (controller_.compute(q_, dq_, scratch) == Status::kOk) rec.lyapunov_before = controller_.lyapunov();
   const ImpactResult imp = plant_.impact(q_, dq_);
   rec.impulse = imp.impulse;
   rec.liftoff_velocity = imp.liftoff_velocity;
@@ -228,7 +243,10 @@ void Simulator::apply_impact() noexcept {
   rec.lyapunov_after = controller_.lyapunov();
   steps_.push_back(rec);
   record();  // post-impact side
-  if (steps_completed() >= opt_.steps) end(Outcome::kCompleted, "completed " + std::to_string(opt_.steps) + " steps");
+  if (steps_completed() >= opt_.steps) {
+    end(Outcome::kCompleted, "completed " + std::to_string(opt_.steps) + " steps");
+    return;
+  }
 }
 
 Outcome Simulator::advance_to(double t_target) noexcept {
@@ -242,6 +260,9 @@ Outcome Simulator::advance_to(double t_target) noexcept {
     xq = q_;
     xdq = dq_;
     if (need_reset_) {
+      // The torque or the state just jumped (control instant, impact, new disturbance): a jump of
+      // the contact force is no crossing the root function could see, so check it here.
+      if (!check_contact()) break;
       // A small first step instead of CVODE's estimate, which costs extra RHS evaluations at
       // every restart; the step-size controller grows it within the first steps.
       solver_.set_initial_step(1e-3 * (zoh ? opt_.control_period : opt_.output_period));
@@ -265,22 +286,16 @@ Outcome Simulator::advance_to(double t_target) noexcept {
       continue;
     }
     if (!at_check || t_ < t_stop) continue;  // reached a communication point only
-    if (!check_contact()) {
-      record();
-      break;
-    }
+    ++sample_index_;
     if (zoh) {
-      ++sample_index_;
       t_next_sample_ = static_cast<double>(sample_index_ + 1) * opt_.control_period;
       if (!sample_control()) break;
-      record();
     } else {
-      ++sample_index_;
       t_next_output_ = static_cast<double>(sample_index_ + 1) * opt_.output_period;
       Vec4 u;
       if (controller_.compute(q_, dq_, u) == Status::kOk) u_ = u;
-      record();
     }
+    record();
   }
   return outcome_;
 }

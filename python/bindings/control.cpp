@@ -15,10 +15,11 @@ namespace {
 
 using py_convert::vec5;
 
-/// A gain given as a scalar k (meaning k I) or a 4 x 4 matrix.
+/// A gain given as a scalar k (meaning k I) or a 4 x 4 matrix. Values are validated by the
+/// controller (bipedpbc.Error naming the gain), shapes here.
 Mat4 gain(const py::handle& obj, const char* name) {
-  if (py::isinstance<py::float_>(obj) || py::isinstance<py::int_>(obj)) return py_convert::scalar(obj, name) * Mat4::Identity();
-  return py_convert::matrix(obj, name, 4, 4);
+  if (py::isinstance<py::float_>(obj) || py::isinstance<py::int_>(obj)) return obj.cast<double>() * Mat4::Identity();
+  return py_convert::matrix(obj, name, 4, 4, false);
 }
 
 Vec4 torque(Controller& c, const py::handle& q, const py::handle& dq) {

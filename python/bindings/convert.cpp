@@ -43,12 +43,12 @@ Eigen::VectorXd vector(const py::handle& obj, const char* name, int n) {
   return Eigen::Map<const Eigen::VectorXd>(a.data(), n);
 }
 
-Eigen::MatrixXd matrix(const py::handle& obj, const char* name, int rows, int cols) {
+Eigen::MatrixXd matrix(const py::handle& obj, const char* name, int rows, int cols, bool check_finite_values) {
   py::array_t<double> a = as_float_array(obj, name);
   if (!a || a.ndim() != 2 || a.shape(0) != rows || a.shape(1) != cols)
     throw py::value_error(std::string(name) + " must have shape (" + std::to_string(rows) + ", " +
                           std::to_string(cols) + "), got " + (a ? shape_of(a) : std::string("nothing")));
-  check_finite(a.data(), a.size(), name);
+  if (check_finite_values) check_finite(a.data(), a.size(), name);
   using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   return Eigen::Map<const RowMajor>(a.data(), rows, cols);
 }

@@ -12,8 +12,9 @@ namespace py = pybind11;
 
 /// Reads a finite float vector of length n named `name`.
 Eigen::VectorXd vector(const py::handle& obj, const char* name, int n);
-/// Reads a finite float matrix of shape (rows, cols) named `name`.
-Eigen::MatrixXd matrix(const py::handle& obj, const char* name, int rows, int cols);
+/// Reads a float matrix of shape (rows, cols) named `name`; finite unless check_finite is false
+/// (for values the library validates itself, such as gains).
+Eigen::MatrixXd matrix(const py::handle& obj, const char* name, int rows, int cols, bool check_finite = true);
 /// Reads a finite float.
 double scalar(const py::handle& obj, const char* name);
 

@@ -10,6 +10,8 @@ add_executable(bipedpbc_tests
   test_ode.cpp
   test_parameters.cpp
   test_no_malloc.cpp
+  test_controllers.cpp
+  test_simulator.cpp
 )
 target_link_libraries(bipedpbc_tests PRIVATE bipedpbc::bipedpbc GTest::gtest_main)
 target_compile_options(bipedpbc_tests PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)

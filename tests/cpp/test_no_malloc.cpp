@@ -11,6 +11,7 @@
 #include <atomic>
 #include <cerrno>
 #include <cstddef>
+#include <string>
 #include <utility>
 
 #include "test_util.hpp"
@@ -110,6 +111,10 @@ static_assert(noexcept(ph_form(m(), kQ, kDq)));
 static_assert(noexcept(ph_dynamics(m(), kQ, kDq, kU, out5(), out5())));
 static_assert(noexcept(std::declval<OdeSolver&>().reset(0.0, nullptr)));
 static_assert(noexcept(std::declval<OdeSolver&>().advance(1.0, nullptr)));
+static_assert(noexcept(std::declval<Controller&>().compute(kQ, kDq, std::declval<Vec4&>())));
+static_assert(noexcept(std::declval<IdaPbc&>().compute(kQ, kDq, std::declval<Vec4&>())));
+static_assert(noexcept(std::declval<PassivityHzd&>().compute(kQ, kDq, std::declval<Vec4&>())));
+static_assert(noexcept(std::declval<IoLinearization&>().compute(kQ, kDq, std::declval<Vec4&>())));
 
 #if BIPEDPBC_COUNT_MALLOC
 TEST(NoMalloc, TheCounterSeesAllocations) {
@@ -194,6 +199,52 @@ void expect_ode_rounds_allocate_nothing(OdeOptions::Method method) {
     EXPECT_EQ(r.status, Status::kOk);
     EXPECT_DOUBLE_EQ(r.t, 0.2);
   }
+}
+
+// The control step of each controller (DESIGN §1: 1 kHz with no heap allocation). The gait is
+// the shipped one, found from this file's path.
+const Gait& shipped_gait() {
+  static const Gait g = [] {
+    const std::string file = __FILE__;
+    const auto pos = file.rfind("tests/cpp/");
+    return Gait::load((pos == std::string::npos ? std::string("./") : file.substr(0, pos)) +
+                      "python/bipedpbc/data/rabbit_T0.5_S0.4.json");
+  }();
+  return g;
+}
+
+void expect_compute_allocates_nothing(Controller& c) {
+  // A state near the gait's start, off the manifold, and one in the middle of the step.
+  const Vec5 q1 = (Vec5() << 0.66, -0.02, 0.41, 0.15, 0.23).finished();
+  const Vec5 dq1 = (Vec5() << -1.4, 0.08, -0.1, 2.5, -0.2).finished();
+  Vec4 u1 = Vec4::Zero(), u2 = Vec4::Zero();
+  Status s1 = Status::kNotFinite, s2 = s1;
+  double lyap = -1;
+  const long n = allocations_in([&] {
+    s1 = c.compute(q1, dq1, u1);
+    s2 = c.compute(kQ, kDq, u2);
+    lyap = c.lyapunov();
+  });
+  EXPECT_EQ(n, 0) << c.name();
+  EXPECT_EQ(s1, Status::kOk) << c.name();
+  EXPECT_EQ(s2, Status::kOk) << c.name();
+  EXPECT_GT(u1.norm(), 0.0) << c.name();
+  EXPECT_GE(lyap, 0.0) << c.name();
+}
+
+TEST(NoMalloc, IdaPbcCompute) {
+  IdaPbc c(model(), shipped_gait());
+  expect_compute_allocates_nothing(c);
+}
+
+TEST(NoMalloc, PassivityHzdCompute) {
+  PassivityHzd c(model(), shipped_gait(), 400.0 * Mat4::Identity(), 40.0 * Mat4::Identity());
+  expect_compute_allocates_nothing(c);
+}
+
+TEST(NoMalloc, IoLinearizationCompute) {
+  IoLinearization c(model(), shipped_gait(), 1e4 * Mat4::Identity(), 200.0 * Mat4::Identity());
+  expect_compute_allocates_nothing(c);
 }
 
 TEST(NoMalloc, OdeSolverAdams) { expect_ode_rounds_allocate_nothing(OdeOptions::Method::kAdams); }

@@ -76,7 +76,10 @@ class Simulator {
   Outcome run() noexcept;
 
   /// Extra joint torques added to the controller's (disturbance input), held until changed.
-  void set_disturbance(const Vec4& tau) noexcept { disturbance_ = tau; }
+  void set_disturbance(const Vec4& tau) noexcept {
+    if (tau != disturbance_) need_reset_ = true;  // the right-hand side changes: restart CVODE
+    disturbance_ = tau;
+  }
 
   Outcome outcome() const noexcept { return outcome_; }
   const std::string& reason() const noexcept { return reason_; }

@@ -1,0 +1,549 @@
+// The hybrid simulator: zero-order hold (energy balance over each hold interval, the record
+// layout), impacts (on the ground, the impact map), determinism, step count and outcomes, case
+// study I of the paper (IDA-PBC, nominal, off-orbit start), and falls reported with their reason
+// and visible in the last sample.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
+
+#include "test_util.hpp"
+
+namespace bipedpbc {
+namespace {
+
+std::string gait_path() {
+  const std::string file = __FILE__;
+  const auto pos = file.rfind("tests/cpp/");
+  return (pos == std::string::npos ? std::string("./") : file.substr(0, pos)) +
+         "python/bipedpbc/data/rabbit_T0.5_S0.4.json";
+}
+const Gait& gait() {
+  static const Gait g = Gait::load(gait_path());
+  return g;
+}
+const Model& model() {
+  static const Model m(gait().parameters);
+  return m;
+}
+std::pair<Vec5, Vec5> off_orbit() {
+  static const std::pair<Vec5, Vec5> start = [] {
+    const ZeroDynamics zd(model(), gait());
+    const GaitSample s = zd.sample_at(gait().theta_plus);
+    Vec5 q = s.q;
+    q.head<4>() += (Vec4() << 0.02, -0.02, 0.03, 0.05).finished();
+    return std::make_pair(q, Vec5(0.9 * s.dq));
+  }();
+  return start;
+}
+
+const Mat4 kI = Mat4::Identity();
+
+struct SimRun {
+  std::unique_ptr<Controller> controller;
+  std::unique_ptr<Simulator> sim;
+  const Trajectory& tr() const { return sim->trajectory(); }
+};
+
+SimRun simulate(std::unique_ptr<Controller> c, const SimulationOptions& opt = {}, const Vec5* q0 = nullptr,
+             const Vec5* dq0 = nullptr, const Vec4& disturbance = Vec4::Zero()) {
+  SimRun r;
+  r.controller = std::move(c);
+  r.sim = std::make_unique<Simulator>(model(), *r.controller, opt);
+  const auto [q, dq] = off_orbit();
+  r.sim->reset(q0 ? *q0 : q, dq0 ? *dq0 : dq);
+  r.sim->set_disturbance(disturbance);
+  r.sim->run();
+  return r;
+}
+std::unique_ptr<Controller> ida(double r1 = 200.0, double r2 = 200.0) {
+  return std::make_unique<IdaPbc>(model(), gait(), r1 * kI, r2 * kI);
+}
+std::unique_ptr<Controller> pbc(double kp = 400.0, double kd = 40.0) {
+  return std::make_unique<PassivityHzd>(model(), gait(), kp * kI, kd * kI);
+}
+std::unique_ptr<Controller> iol() { return std::make_unique<IoLinearization>(model(), gait(), 1e4 * kI, 200.0 * kI); }
+
+/// Indices i with (i, i + 1) the pre- and post-impact samples.
+std::vector<size_t> impact_rows(const Trajectory& tr) {
+  std::vector<size_t> rows;
+  for (size_t i = 0; i + 1 < tr.t.size(); ++i)
+    if (tr.step[i + 1] != tr.step[i]) rows.push_back(i);
+  return rows;
+}
+
+double normal_force(const Vec5& q, const Vec5& dq, const Vec4& u) {
+  Vec5 ddq;
+  EXPECT_EQ(model().forward_dynamics(q, dq, u, ddq), Status::kOk);
+  return model().stance_force(q, dq, ddq).y();
+}
+
+/// No body point below the ground and the stance foot pushing at samples [0, upto).
+void expect_physically_right(const Trajectory& tr, size_t upto, const Vec4& disturbance = Vec4::Zero()) {
+  for (size_t i = 0; i < upto; ++i) {
+    const Points p = model().points(tr.q[i]);
+    const double lowest = std::min({p.stance_knee.y(), p.hip.y(), p.torso_top.y(), p.swing_knee.y(), p.swing_foot.y()});
+    ASSERT_GE(lowest, -1e-9) << "a body point below the ground at t = " << tr.t[i];
+    ASSERT_GE(normal_force(tr.q[i], tr.dq[i], tr.u[i] + disturbance), 0.0)
+        << "stance foot pulling on the ground at t = " << tr.t[i] << " (sample " << i << " of " << tr.t.size() << ")";
+  }
+}
+
+// ------------------------------------------------------------------------ zero-order hold
+
+TEST(Simulator, DefaultOptionsAreTheOneMillisecondHold) {
+  const SimulationOptions opt;
+  EXPECT_EQ(opt.control_period, 1e-3);
+  EXPECT_EQ(opt.steps, 20);
+  EXPECT_NO_THROW(opt.validate());
+}
+
+TEST(Simulator, EnergyBalanceOverEachHoldInterval) {
+  // With u held on [t_k, t_k+1): E(t_k+1) - E(t_k) = u_k . (q_a(t_k+1) - q_a(t_k)).
+  const SimulationOptions opt;
+  const SimRun r = simulate(ida(), opt);
+  ASSERT_EQ(r.sim->outcome(), Outcome::kCompleted) << r.sim->reason();
+  const Trajectory& tr = r.tr();
+  double worst = 0, worst_shifted = 0;
+  int intervals = 0;
+  for (size_t i = 0; i + 1 < tr.t.size(); ++i) {
+    if (tr.step[i + 1] != tr.step[i]) continue;  // across an impact
+    const double dE = model().energy(tr.q[i + 1], tr.dq[i + 1]) - model().energy(tr.q[i], tr.dq[i]);
+    const Vec4 dqa = tr.q[i + 1].head<4>() - tr.q[i].head<4>();
+    const double scale = opt.rtol * (1.0 + std::abs(dE));
+    worst = std::max(worst, std::abs(dE - tr.u[i].dot(dqa)) / scale);
+    worst_shifted = std::max(worst_shifted, std::abs(dE - tr.u[i + 1].dot(dqa)) / scale);
+    ++intervals;
+  }
+  EXPECT_GT(intervals, 9000);
+  EXPECT_LT(worst, 1e4) << "energy balance residual in units of rtol (1 + |dE|)";
+  EXPECT_GT(worst_shifted, 1e5) << "the check cannot tell the held torque from the next one";
+}
+
+TEST(Simulator, RecordHasEveryControlInstantAndBothSidesOfImpacts) {
+  const SimRun r = simulate(ida());
+  ASSERT_EQ(r.sim->outcome(), Outcome::kCompleted) << r.sim->reason();
+  const Trajectory& tr = r.tr();
+  const size_t n = tr.t.size();
+  ASSERT_EQ(tr.q.size(), n);
+  ASSERT_EQ(tr.dq.size(), n);
+  ASSERT_EQ(tr.u.size(), n);
+  ASSERT_EQ(tr.step.size(), n);
+  ASSERT_EQ(tr.lyapunov.size(), n);
+  const std::vector<size_t> rows = impact_rows(tr);
+  ASSERT_EQ(rows.size(), 20u);
+  std::vector<bool> at_impact(n, false);
+  for (size_t k = 0; k < rows.size(); ++k) {
+    const size_t i = rows[k];
+    EXPECT_EQ(tr.t[i], tr.t[i + 1]);
+    EXPECT_EQ(tr.t[i], r.sim->steps()[k].t_impact);
+    EXPECT_EQ(tr.step[i], static_cast<int>(k));
+    EXPECT_EQ(tr.step[i + 1], static_cast<int>(k) + 1);
+    at_impact[i] = at_impact[i + 1] = true;
+  }
+  long expected_k = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (i > 0) {
+      EXPECT_GE(tr.t[i], tr.t[i - 1]);
+    }
+    if (at_impact[i]) continue;
+    EXPECT_NEAR(tr.t[i], expected_k * 1e-3, 1e-12) << "sample " << i;
+    ++expected_k;
+  }
+  EXPECT_EQ(tr.t.back(), r.sim->steps().back().t_impact);
+}
+
+TEST(Simulator, HeldTorqueIsTheControllerOutputAtTheSampleAndStaysUntilTheNext) {
+  const SimRun r = simulate(ida(), SimulationOptions{}, nullptr, nullptr);
+  const Trajectory& tr = r.tr();
+  IdaPbc fresh(model(), gait());
+  std::vector<bool> pre(tr.t.size(), false);
+  for (size_t i : impact_rows(tr)) pre[i] = true;
+  for (size_t i = 0; i < tr.t.size(); ++i) {
+    Vec4 u;
+    ASSERT_EQ(fresh.compute(tr.q[i], tr.dq[i], u), Status::kOk);
+    if (pre[i]) {
+      EXPECT_EQ(tr.u[i], tr.u[i - 1]) << "the pre-impact sample carries the held torque";
+      continue;
+    }
+    EXPECT_LT((tr.u[i] - u).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, u.cwiseAbs().maxCoeff())) << "t = " << tr.t[i];
+  }
+
+  // Stopping mid-interval: the torque does not change, and the energy balance holds there too.
+  IdaPbc c(model(), gait());
+  SimulationOptions opt;
+  opt.steps = 1;
+  Simulator sim(model(), c, opt);
+  const auto [q0, dq0] = off_orbit();
+  sim.reset(q0, dq0);
+  for (int k = 0; k < 40; ++k) {
+    ASSERT_EQ(sim.advance_to(k * 1e-3), Outcome::kRunning);
+    const Vec4 u_k = sim.u();
+    const double E_k = model().energy(sim.q(), sim.dq());
+    const Vec4 qa_k = sim.q().head<4>();
+    for (double frac : {0.3, 0.7}) {
+      ASSERT_EQ(sim.advance_to((k + frac) * 1e-3), Outcome::kRunning);
+      EXPECT_NEAR(sim.time(), (k + frac) * 1e-3, 1e-15);
+      EXPECT_EQ(sim.u(), u_k) << "the held torque changed within the interval at t = " << sim.time();
+      const double dE = model().energy(sim.q(), sim.dq()) - E_k;
+      EXPECT_NEAR(dE, u_k.dot(sim.q().head<4>() - qa_k), 1e4 * opt.rtol * (1 + std::abs(dE)));
+    }
+  }
+  EXPECT_EQ(sim.run(), Outcome::kCompleted);
+}
+
+TEST(Simulator, RecordedLyapunovIsTheValueAtTheSampleState) {
+  const SimRun r = simulate(ida());
+  const Trajectory& tr = r.tr();
+  IdaPbc fresh(model(), gait());
+  Vec4 u;
+  const std::vector<size_t> rows = impact_rows(tr);
+  for (size_t k = 0; k < rows.size(); ++k) {
+    const size_t i = rows[k];
+    const StepRecord& s = r.sim->steps()[k];
+    ASSERT_EQ(fresh.compute(tr.q[i], tr.dq[i], u), Status::kOk);
+    EXPECT_NEAR(s.lyapunov_before, fresh.lyapunov(), 1e-12 * fresh.lyapunov());
+    EXPECT_NEAR(tr.lyapunov[i], fresh.lyapunov(), 1e-9 * fresh.lyapunov()) << "pre-impact sample of step " << k;
+    ASSERT_EQ(fresh.compute(tr.q[i + 1], tr.dq[i + 1], u), Status::kOk);
+    EXPECT_NEAR(s.lyapunov_after, fresh.lyapunov(), 1e-12 * fresh.lyapunov());
+    EXPECT_NEAR(tr.lyapunov[i + 1], fresh.lyapunov(), 1e-12 * fresh.lyapunov());
+  }
+}
+
+TEST(Simulator, ContinuousControlRecordsTheTorqueActingAtEachSample) {
+  SimulationOptions opt;
+  opt.control_period = 0.0;
+  opt.steps = 3;
+  const SimRun r = simulate(ida(), opt);
+  ASSERT_EQ(r.sim->outcome(), Outcome::kCompleted) << r.sim->reason();
+  const Trajectory& tr = r.tr();
+  IdaPbc fresh(model(), gait());
+  int stale = 0;
+  for (size_t i = 0; i < tr.t.size(); ++i) {
+    Vec4 u;
+    ASSERT_EQ(fresh.compute(tr.q[i], tr.dq[i], u), Status::kOk);
+    if ((tr.u[i] - u).cwiseAbs().maxCoeff() > 1e-9 * std::max(1.0, u.cwiseAbs().maxCoeff())) {
+      ++stale;
+      ADD_FAILURE() << "recorded u at t = " << tr.t[i] << " (sample " << i << ", step " << tr.step[i]
+                    << ") is not the torque at that state: |du| = " << (tr.u[i] - u).cwiseAbs().maxCoeff();
+    }
+  }
+  EXPECT_EQ(stale, 0);
+}
+
+// --------------------------------------------------------------------------------- impacts
+
+TEST(Simulator, ImpactsAreOnTheGroundAndFollowTheImpactMap) {
+  const SimRun r = simulate(ida());
+  const Trajectory& tr = r.tr();
+  const std::vector<size_t> rows = impact_rows(tr);
+  ASSERT_EQ(rows.size(), r.sim->steps().size());
+  double t_start = 0.0;
+  for (size_t k = 0; k < rows.size(); ++k) {
+    const StepRecord& s = r.sim->steps()[k];
+    const size_t i = rows[k];
+    EXPECT_EQ(s.index, static_cast<int>(k));
+    const Vec2 foot = model().swing_foot(s.q_minus);
+    EXPECT_LE(std::abs(foot.y()), 1e-9) << "step " << k;
+    EXPECT_GT(foot.x(), 0.0);
+    EXPECT_NEAR(s.length, foot.x(), 1e-12);
+    const ImpactResult imp = model().impact(s.q_minus, s.dq_minus);
+    ASSERT_EQ(imp.status, Status::kOk);
+    EXPECT_LT((s.q_plus - imp.q_plus).cwiseAbs().maxCoeff(), 1e-14);
+    EXPECT_LT((s.dq_plus - imp.dq_plus).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_GT(s.impulse.y(), 0.0);
+    EXPECT_GT(s.liftoff_velocity.y(), 0.0);
+    EXPECT_EQ(tr.q[i], s.q_minus);
+    EXPECT_EQ(tr.dq[i], s.dq_minus);
+    EXPECT_EQ(tr.q[i + 1], s.q_plus);
+    EXPECT_EQ(tr.dq[i + 1], s.dq_plus);
+    EXPECT_EQ(s.t_start, t_start);
+    EXPECT_NEAR(s.period, s.t_impact - s.t_start, 1e-15);
+    t_start = s.t_impact;
+  }
+  for (size_t i = 0; i < tr.t.size(); ++i) ASSERT_GE(model().swing_foot(tr.q[i]).y(), -1e-9) << "t = " << tr.t[i];
+  // The stance foot advances by the step length at each impact.
+  double foot_x = 0;
+  for (const StepRecord& s : r.sim->steps()) foot_x += s.length;
+  EXPECT_NEAR(r.sim->stance_foot_x(), foot_x, 1e-12);
+}
+
+TEST(Simulator, BitwiseDeterministic) {
+  const SimRun a = simulate(ida()), b = simulate(ida());
+  const Trajectory &x = a.tr(), &y = b.tr();
+  ASSERT_EQ(x.t.size(), y.t.size());
+  EXPECT_EQ(0, std::memcmp(x.t.data(), y.t.data(), x.t.size() * sizeof(double)));
+  for (size_t i = 0; i < x.t.size(); ++i) {
+    ASSERT_TRUE(x.q[i] == y.q[i] && x.dq[i] == y.dq[i] && x.u[i] == y.u[i] && x.step[i] == y.step[i]) << i;
+    ASSERT_EQ(std::memcmp(&x.lyapunov[i], &y.lyapunov[i], sizeof(double)), 0) << i;
+  }
+  // Re-running the same simulator after reset() reproduces the run as well.
+  const auto [q0, dq0] = off_orbit();
+  a.sim->reset(q0, dq0);
+  a.sim->run();
+  ASSERT_EQ(a.tr().t.size(), y.t.size());
+  for (size_t i = 0; i < y.t.size(); ++i) ASSERT_TRUE(a.tr().q[i] == y.q[i] && a.tr().t[i] == y.t[i]) << i;
+}
+
+TEST(Simulator, StopsAfterTheRequestedStepsWithCompleted) {
+  for (int steps : {1, 3}) {
+    SimulationOptions opt;
+    opt.steps = steps;
+    const SimRun r = simulate(ida(), opt);
+    EXPECT_EQ(r.sim->outcome(), Outcome::kCompleted);
+    EXPECT_STREQ(to_string(r.sim->outcome()), "completed");
+    EXPECT_NE(r.sim->reason().find(std::to_string(steps)), std::string::npos) << r.sim->reason();
+    EXPECT_EQ(r.sim->steps_completed(), steps);
+    EXPECT_EQ(r.tr().step.back(), steps);
+    EXPECT_EQ(r.sim->time(), r.sim->steps().back().t_impact);
+    // Nothing more happens once the outcome is decided.
+    EXPECT_EQ(r.sim->advance_to(100.0), Outcome::kCompleted);
+    EXPECT_EQ(r.sim->steps_completed(), steps);
+  }
+  EXPECT_STREQ(to_string(Outcome::kFell), "fell");
+  EXPECT_STREQ(to_string(Outcome::kInvalidImpact), "invalid_impact");
+  EXPECT_STREQ(to_string(Outcome::kSolverFailure), "solver_failure");
+  EXPECT_STREQ(to_string(Outcome::kRunning), "running");
+}
+
+// ---------------------------------------------------------------------------- case study I
+
+TEST(CaseStudyI, HoldConvergesToTheGait) {
+  const SimRun r = simulate(ida());
+  ASSERT_EQ(r.sim->outcome(), Outcome::kCompleted) << r.sim->reason();
+  ASSERT_EQ(r.sim->steps_completed(), 20);
+  for (int k = 15; k < 20; ++k) {
+    const StepRecord& s = r.sim->steps()[k];
+    EXPECT_NEAR(s.period, 0.5, 0.005 * 0.5) << "step " << k;
+    EXPECT_NEAR(s.length, 0.4, 0.005 * 0.4) << "step " << k;
+  }
+  expect_physically_right(r.tr(), r.tr().t.size());
+}
+
+TEST(CaseStudyI, ContinuousControlLyapunovAtImpactsDecreases) {
+  SimulationOptions opt;
+  opt.control_period = 0.0;
+  opt.rtol = opt.atol = 1e-10;
+  const SimRun r = simulate(ida(), opt);
+  ASSERT_EQ(r.sim->outcome(), Outcome::kCompleted) << r.sim->reason();
+  // H_d at the impacts decreases step after step (until it reaches rounding noise).
+  std::vector<double> seq{r.tr().lyapunov[0]};
+  for (const StepRecord& s : r.sim->steps()) seq.push_back(s.lyapunov_after);
+  EXPECT_GT(seq[0], 1.0);
+  for (size_t k = 0; k + 1 < seq.size() && seq[k] >= 1e-12; ++k) EXPECT_LT(seq[k + 1], seq[k]) << "impact " << k;
+}
+
+// First swing phase under continuous control: H_d(t) / H_d(0) <= exp(-delta t) (1 + 1e-6),
+// delta = 2 min(lambda_min(R1), lambda_min(R2)), compared while H_d(0) exp(-delta t) >= 1e-6.
+// At that relative accuracy the integration error of w matters: rtol = atol = 1e-12 keeps it
+// near 1e-8 (at 1e-10 it reaches ~1e-6 by H_d ~ 1e-6). With R1 = R2 = 200 I the identity
+// dH_d/dt = -400 H_d makes the bound an equality, checked from below as well.
+void expect_exponential_decay(std::unique_ptr<Controller> c, double delta, bool equality) {
+  SimulationOptions opt;
+  opt.control_period = 0.0;
+  opt.steps = 1;
+  opt.rtol = opt.atol = 1e-12;
+  const SimRun r = simulate(std::move(c), opt);
+  ASSERT_EQ(r.sim->outcome(), Outcome::kCompleted) << r.sim->reason();
+  const Trajectory& tr = r.tr();
+  const double H0 = tr.lyapunov[0];
+  int compared = 0;
+  for (size_t i = 0; i < tr.t.size() && tr.step[i] == 0; ++i) {
+    const double bound = H0 * std::exp(-delta * tr.t[i]);
+    if (bound < 1e-6) break;
+    EXPECT_LE(tr.lyapunov[i] / bound - 1, 1e-6) << "t = " << tr.t[i];
+    if (equality) {
+      EXPECT_GE(tr.lyapunov[i] / bound - 1, -1e-6) << "t = " << tr.t[i];
+    }
+    ++compared;
+  }
+  EXPECT_GE(compared, 20);
+}
+
+TEST(CaseStudyI, ContinuousControlLyapunovDecaysExponentially) { expect_exponential_decay(ida(), 400.0, true); }
+
+TEST(CaseStudyI, ContinuousControlLyapunovDecaysExponentiallyGeneralGains) {
+  Mat4 R1 = Vec4(150, 200, 260, 320).asDiagonal(), R2 = Vec4(180, 200, 230, 260).asDiagonal();
+  R1(0, 1) = R1(1, 0) = 20.0;  // non-diagonal, still SPD
+  R2(2, 3) = R2(3, 2) = -15.0;
+  const double lmin = std::min(Eigen::SelfAdjointEigenSolver<Mat4>(R1).eigenvalues().minCoeff(),
+                               Eigen::SelfAdjointEigenSolver<Mat4>(R2).eigenvalues().minCoeff());
+  expect_exponential_decay(std::make_unique<IdaPbc>(model(), gait(), R1, R2), 2 * lmin, false);
+}
+
+TEST(CaseStudyI, AllThreeControllersComplete20Steps) {
+  for (auto make : {+[] { return ida(); }, +[] { return pbc(); }, +[] { return iol(); }}) {
+    const SimRun r = simulate(make());
+    EXPECT_EQ(r.sim->outcome(), Outcome::kCompleted) << r.controller->name() << ": " << r.sim->reason();
+    EXPECT_EQ(r.sim->steps_completed(), 20) << r.controller->name();
+    expect_physically_right(r.tr(), r.tr().t.size());
+  }
+}
+
+TEST(Simulator, StopsAtArbitraryTimesDoNotChangeThePhysics) {
+  // Stopping every 0.25 ms (and checking the contact and the body points there) gives a
+  // physically right run with the same step periods to integration tolerance.
+  IdaPbc c(model(), gait());
+  SimulationOptions opt;
+  opt.steps = 3;
+  Simulator sim(model(), c, opt);
+  const auto [q0, dq0] = off_orbit();
+  sim.reset(q0, dq0);
+  double t = 0;
+  while (sim.outcome() == Outcome::kRunning) {
+    t += 0.25e-3;
+    sim.advance_to(t);
+    const Points p = model().points(sim.q());
+    ASSERT_GE(std::min({p.hip.y(), p.stance_knee.y(), p.swing_knee.y(), p.torso_top.y(), p.swing_foot.y()}), -1e-9);
+    ASSERT_GE(normal_force(sim.q(), sim.dq(), sim.u()), 0.0) << "t = " << sim.time();
+  }
+  ASSERT_EQ(sim.outcome(), Outcome::kCompleted) << sim.reason();
+  const SimRun ref = simulate(ida(), opt);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(sim.steps()[k].period, ref.sim->steps()[k].period, 1e-6);
+}
+
+// ------------------------------------------------------------------------------------ falls
+
+/// The outcome names a documented rule, and the last sample shows it.
+void expect_reason_in_last_sample(const SimRun& r, const Vec4& disturbance = Vec4::Zero()) {
+  const Simulator& sim = *r.sim;
+  const std::string& reason = sim.reason();
+  ASSERT_FALSE(reason.empty());
+  const Trajectory& tr = r.tr();
+  const Vec5 q = tr.q.back(), dq = tr.dq.back();
+  const Vec4 u = tr.u.back();
+  const Points p = model().points(q);
+  const double t_step_start = sim.steps().empty() ? 0.0 : sim.steps().back().t_impact;
+  auto has = [&](const char* s) { return reason.find(s) != std::string::npos; };
+  if (sim.outcome() == Outcome::kFell) {
+    if (has("hip below the ground")) {
+      EXPECT_NEAR(p.hip.y(), 0.0, 1e-8);
+    } else if (has("stance knee below the ground")) {
+      EXPECT_NEAR(p.stance_knee.y(), 0.0, 1e-8);
+    } else if (has("swing knee below the ground")) {
+      EXPECT_NEAR(p.swing_knee.y(), 0.0, 1e-8);
+    } else if (has("torso below the ground")) {
+      EXPECT_NEAR(p.torso_top.y(), 0.0, 1e-8);
+    } else if (has("swing foot hit the ground behind")) {
+      EXPECT_NEAR(p.swing_foot.y(), 0.0, 1e-8);
+      EXPECT_LE(p.swing_foot.x(), 0.0);
+    } else if (has("pull on the ground")) {
+      EXPECT_LT(normal_force(q, dq, u + disturbance), 0.0);
+    } else if (has("walking backward")) {
+      EXPECT_NEAR(model().theta(q), gait().theta_plus - sim.options().backward_margin, 1e-8);
+    } else if (has("longer than")) {
+      EXPECT_GT(tr.t.back() - t_step_start, sim.options().max_step_factor * gait().period);
+    } else {
+      ADD_FAILURE() << "fell for an undocumented reason: " << reason;
+    }
+  } else if (sim.outcome() == Outcome::kInvalidImpact) {
+    EXPECT_NEAR(p.swing_foot.y(), 0.0, 1e-8);
+    const ImpactResult imp = model().impact(q, dq);
+    if (has("negative normal impulse")) {
+      EXPECT_LE(imp.impulse.y(), 0.0);
+    } else if (has("lift off")) {
+      EXPECT_LE(imp.liftoff_velocity.y(), 0.0);
+    } else {
+      ADD_FAILURE() << "invalid impact for an undocumented reason: " << reason;
+    }
+  } else {
+    ADD_FAILURE() << "unexpected outcome " << to_string(sim.outcome()) << ": " << reason;
+  }
+}
+
+TEST(Falls, TinyGainsFallWithAReason) {
+  for (auto make : {+[] { return ida(0.5, 0.5); }, +[] { return pbc(0.01, 0.01); }}) {
+    const SimRun r = simulate(make());
+    const Outcome o = r.sim->outcome();
+    EXPECT_TRUE(o == Outcome::kFell || o == Outcome::kInvalidImpact) << to_string(o);
+    EXPECT_LT(r.sim->steps_completed(), 20);
+    expect_reason_in_last_sample(r);
+    expect_physically_right(r.tr(), r.tr().t.size() - 1);
+  }
+}
+
+struct Push {
+  const char* what;
+  double scale;  // of the initial velocity
+  Vec4 disturbance;
+};
+const Push kPushes[] = {{"hip torque 200", 1.0, Vec4(200, 0, 0, 0)},
+                        {"knee torque 300", 1.0, Vec4(0, 0, 300, 0)},
+                        {"dq0 x 0.2", 0.2, Vec4::Zero()},
+                        {"dq0 x 3", 3.0, Vec4::Zero()}};
+SimRun push_run(const Push& push) {
+  const auto [q0, dq0] = off_orbit();
+  const Vec5 dq = push.scale * dq0;
+  return simulate(ida(), SimulationOptions{}, &q0, &dq, push.disturbance);
+}
+
+TEST(Falls, LargePushesDoNotCompleteAndSayWhy) {
+  for (const Push& push : kPushes) {
+    SCOPED_TRACE(push.what);
+    const SimRun r = push_run(push);
+    EXPECT_NE(r.sim->outcome(), Outcome::kCompleted);
+    expect_reason_in_last_sample(r, push.disturbance);
+  }
+}
+
+// A fall is reported at the first sample where its rule is violated: no earlier sample (with
+// the torque applied from it on) has the stance foot pulling on the ground or a body point
+// below it. In particular a torque that makes the stance foot pull as soon as it is applied
+// ends the run there, not one control period later.
+TEST(Falls, NoSampleBeforeTheLastViolatesTheContact) {
+  for (const Push& push : kPushes) {
+    SCOPED_TRACE(push.what);
+    const SimRun r = push_run(push);
+    expect_physically_right(r.tr(), r.tr().t.size() - 1, push.disturbance);
+  }
+}
+
+TEST(Falls, InitialStatesAreChecked) {
+  IdaPbc c(model(), gait());
+  Simulator sim(model(), c);
+  const ManifoldPoint beyond = manifold_point(model(), gait(), gait().theta_minus + 0.05);
+  ASSERT_LT(model().swing_foot(beyond.q).y(), -1e-6);
+  const Vec5 dq = off_orbit().second;
+  try {
+    sim.reset(beyond.q, dq);
+    ADD_FAILURE() << "swing foot below the ground accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("swing foot"), std::string::npos) << e.what();
+  }
+  Vec5 bad = off_orbit().first;
+  bad[0] = std::nan("");
+  EXPECT_THROW(sim.reset(bad, dq), Error);
+  EXPECT_THROW(sim.reset(off_orbit().first, dq * std::numeric_limits<double>::infinity()), Error);
+}
+
+TEST(Simulator, BadOptionsThrowErrorNamingTheOption) {
+  IdaPbc c(model(), gait());
+  const std::pair<const char*, void (*)(SimulationOptions&)> bad[] = {
+      {"control_period", [](SimulationOptions& o) { o.control_period = -1e-3; }},
+      {"control_period", [](SimulationOptions& o) { o.control_period = std::nan(""); }},
+      {"output_period", [](SimulationOptions& o) { o.output_period = 0.0; }},
+      {"steps", [](SimulationOptions& o) { o.steps = 0; }},
+      {"rtol", [](SimulationOptions& o) { o.rtol = 0.0; }},
+      {"max_step_factor", [](SimulationOptions& o) { o.max_step_factor = 1.0; }},
+      {"backward_margin", [](SimulationOptions& o) { o.backward_margin = -0.1; }},
+      {"friction", [](SimulationOptions& o) { o.friction = 0.0; }},
+  };
+  for (const auto& [name, edit] : bad) {
+    SimulationOptions opt;
+    edit(opt);
+    try {
+      Simulator sim(model(), c, opt);
+      ADD_FAILURE() << name << " accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace bipedpbc
