@@ -36,6 +36,7 @@ add_library(bipedpbc STATIC
   cpp/src/zero_dynamics.cpp
   cpp/src/controllers.cpp
   cpp/src/simulator.cpp
+  cpp/src/tuning.cpp
 )
 add_library(bipedpbc::bipedpbc ALIAS bipedpbc)
 target_include_directories(bipedpbc PUBLIC
@@ -76,6 +77,9 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/bipedpbcConfig.cmake
 
 if(BIPEDPBC_BUILD_PYTHON)
   add_subdirectory(python/bindings)
+endif()
+if(BIPEDPBC_BUILD_FMU)
+  add_subdirectory(fmu)
 endif()
 if(BIPEDPBC_BUILD_TESTS)
   enable_testing()

@@ -12,4 +12,4 @@ cmake --build build/cpp -j "$jobs"
 ctest --test-dir build/cpp --output-on-failure -j "$jobs"
 
 echo "== Python tests (pytest)"
-python -m pytest tests/python -q
+python -m pytest tests/python tests/fmu -q

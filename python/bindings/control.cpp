@@ -5,6 +5,7 @@
 #include <pybind11/stl.h>
 
 #include "bipedpbc/simulator.hpp"
+#include "bipedpbc/tuning.hpp"
 #include "convert.hpp"
 
 namespace py = pybind11;
@@ -79,6 +80,13 @@ void bind_control(py::module_& m) {
            }), "model"_a, "gait"_a, "Kp"_a, "Kd"_a)
       .def_property_readonly("Kp", &IoLinearization::Kp)
       .def_property_readonly("Kd", &IoLinearization::Kd);
+
+  m.attr("PBC_OMEGA") = kPbcOmega;
+  m.def("pbc_gains", [](const Gait& gait, double omega) {
+        const PdGains g = pbc_gains(gait, omega);
+        return py::make_tuple(g.Kp, g.Kd);
+      }, "gait"_a, "omega"_a = kPbcOmega,
+      "(Kp, Kd) = (omega^2 Mbar*, 2 omega Mbar*) of the [6] controller, Mbar* at the gait's mid-step.");
 
   py::enum_<Outcome>(m, "Outcome")
       .value("running", Outcome::kRunning)

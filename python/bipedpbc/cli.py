@@ -102,6 +102,13 @@ def cmd_simulate(args) -> int:
     return 0 if result.status == "completed" else 1
 
 
+def cmd_fmu(args) -> int:
+    from .fmu import write_fmu
+
+    print(f"wrote {write_fmu(args.out)}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="bipedpbc", description=__doc__)
     ap.add_argument("--version", action="version", version=f"bipedpbc {__version__}")
@@ -136,6 +143,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=cmd_simulate)
+    p = sub.add_parser("fmu", help="write the closed-loop walker FMU (FMI 2.0 co-simulation)")
+    p.add_argument("--out", default="BipedWalker.fmu", help="file or folder (default BipedWalker.fmu)")
+    p.set_defaults(func=cmd_fmu)
     p = sub.add_parser("reproduce", help="the main job: the paper's case studies and figures")
     p.add_argument("--out", default="results", help="output folder (default: results)")
     p.add_argument("--gait", metavar="FILE", help="gait file (default: the shipped RABBIT gait)")

@@ -12,6 +12,7 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
+from . import _core
 from ._core import (Controller, Gait, IdaPbc, IoLinearization, Model, Outcome, PassivityHzd,
                     SimulationOptions, Simulator, ZeroDynamics)
 
@@ -22,7 +23,7 @@ CONTROLLERS = ("ida-pbc", "pbc", "io-lin")
 # first step (docs/controllers.md). IO-lin: double pole at -200 (Kp = 200^2, Kd = 2*200).
 # [6]: Kp = w^2 Mbar*, Kd = 2 w Mbar* with w = 200 rad/s and Mbar* the reduced inertia at the
 # gait's mid-step on the nominal robot, so that Mbar ddy + Kd dy + Kp y = 0 has the same poles.
-PBC_OMEGA = 200.0
+PBC_OMEGA = _core.PBC_OMEGA
 DEFAULT_GAINS: Dict[str, Dict[str, object]] = {
     "ida-pbc": {"R1": 200.0, "R2": 200.0},
     "pbc": {"Kp": None, "Kd": None},   # None: from PBC_OMEGA and the gait (pbc_gains)
@@ -32,13 +33,9 @@ DEFAULT_GAINS: Dict[str, Dict[str, object]] = {
 
 def pbc_gains(gait: Gait, omega: float = PBC_OMEGA):
     """(Kp, Kd) = (w^2 Mbar*, 2 w Mbar*), Mbar* = M_aa - M_au M_ua / M_uu at the gait's mid-step
-    configuration of the robot the gait was designed for."""
-    model = Model(gait.parameters)
-    q, _ = orbit_state(model, gait, 0.5 * (gait.theta_plus + gait.theta_minus))
-    M = model.mass_matrix(q)
-    mbar = M[:4, :4] - np.outer(M[:4, 4], M[4, :4]) / M[4, 4]
-    mbar = 0.5 * (mbar + mbar.T)
-    return omega**2 * mbar, 2.0 * omega * mbar
+    configuration of the robot the gait was designed for (the library's bipedpbc::pbc_gains)."""
+    return _core.pbc_gains(gait, omega)
+
 
 # Case study I initial condition (docs/case_study_1.md): start right after an impact at theta+,
 # joints off the gait by Q_OFFSET (rad) and the velocity at VELOCITY_SCALE times the orbit's.

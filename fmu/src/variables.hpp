@@ -1,0 +1,132 @@
+#pragma once
+// The variables of BipedWalker.fmu, in one table: the FMU takes its start values and access
+// rules from it and the generator (describe.cpp) writes modelDescription.xml from it, so the two
+// cannot disagree. Value references are counted per base type (Real; Integer and Enumeration;
+// Boolean), as FMI 2.0 allows.
+#include <cstddef>
+
+namespace bipedpbc::fmu {
+
+enum class Type { kReal, kInteger, kEnumeration, kBoolean };
+enum class Causality { kParameter, kInput, kOutput };
+
+// Value references. Real:
+enum RealRef : unsigned {
+  kR1, kR2, kOmega, kKp, kKd, kUncertainty, kControlPeriod,
+  kQOffset,                             // 4
+  kVelocityScale = kQOffset + 4,
+  kTau,                                 // 4 inputs
+  kQ = kTau + 4,                        // 5
+  kDq = kQ + 5,                         // 5
+  kU = kDq + 5,                         // 4
+  kTheta = kU + 4, kLyapunov, kLastPeriod, kLastLength, kHipX, kHipZ,
+  kRealCount
+};
+// Integer and Enumeration:
+enum IntegerRef : unsigned { kController, kSeed, kDistribution, kMaxSteps, kStepCount, kOutcome, kIntegerCount };
+// Boolean:
+enum BooleanRef : unsigned { kUnilateralContact, kFallen, kBooleanCount };
+
+// Enumeration items (the values match bipedpbc's own enums where there is one).
+enum ControllerKind { kIdaPbc = 1, kPbc = 2, kIoLin = 3 };
+enum DistributionKind { kSigns = 1, kUniform = 2 };
+
+struct Variable {
+  const char* name;
+  Type type;
+  Causality causality;
+  unsigned ref;
+  double start;             // parameters and inputs (Booleans 0/1)
+  const char* unit;         // "" for none
+  const char* declared;     // Enumeration type name, "" otherwise
+  const char* description;
+};
+
+// clang-format off
+inline constexpr Variable kVariables[] = {
+  {"controller", Type::kEnumeration, Causality::kParameter, kController, kIdaPbc, "", "Controller", "walking controller"},
+  {"ida_pbc.R1", Type::kReal, Causality::kParameter, kR1, 200, "", "", "IDA-PBC gain R1 = value * I (4)"},
+  {"ida_pbc.R2", Type::kReal, Causality::kParameter, kR2, 200, "", "", "IDA-PBC gain R2 = value * I (4)"},
+  {"pbc.omega", Type::kReal, Causality::kParameter, kOmega, 200, "rad/s", "",
+   "[6] gains Kp = omega^2 Mbar*, Kd = 2 omega Mbar*, Mbar* the reduced inertia at mid-step (nominal robot)"},
+  {"io_lin.Kp", Type::kReal, Causality::kParameter, kKp, 40000, "", "", "IO-linearization gain Kp = value * I (4), 1/s^2"},
+  {"io_lin.Kd", Type::kReal, Causality::kParameter, kKd, 400, "", "", "IO-linearization gain Kd = value * I (4), 1/s"},
+  {"uncertainty.fraction", Type::kReal, Causality::kParameter, kUncertainty, 0, "", "",
+   "controller-model error: masses, inertias and CoM distances scaled by (1 + fraction s_i), fraction in [0, 1)"},
+  {"uncertainty.seed", Type::kInteger, Causality::kParameter, kSeed, 0, "", "", "seed of the s_i draws (>= 0)"},
+  {"uncertainty.distribution", Type::kEnumeration, Causality::kParameter, kDistribution, kSigns, "", "Distribution",
+   "how the s_i are drawn"},
+  {"control_period", Type::kReal, Causality::kParameter, kControlPeriod, 1e-3, "s", "",
+   "controller sampling period (zero-order hold); 0 = continuous control"},
+  {"q_offset[1]", Type::kReal, Causality::kParameter, kQOffset + 0, 0.02, "rad", "", "initial offset of q1 from the gait at theta+"},
+  {"q_offset[2]", Type::kReal, Causality::kParameter, kQOffset + 1, -0.02, "rad", "", "initial offset of q2 from the gait at theta+"},
+  {"q_offset[3]", Type::kReal, Causality::kParameter, kQOffset + 2, 0.03, "rad", "", "initial offset of q3 from the gait at theta+"},
+  {"q_offset[4]", Type::kReal, Causality::kParameter, kQOffset + 3, 0.05, "rad", "", "initial offset of q4 from the gait at theta+"},
+  {"velocity_scale", Type::kReal, Causality::kParameter, kVelocityScale, 0.9, "", "",
+   "initial velocity = velocity_scale * the orbit's velocity at theta+"},
+  {"max_steps", Type::kInteger, Causality::kParameter, kMaxSteps, 1000, "", "",
+   "the simulation terminates after this many steps (1 to 100000)"},
+  {"unilateral_contact", Type::kBoolean, Causality::kParameter, kUnilateralContact, 1, "", "",
+   "a stance foot that would need to pull on the ground is a fall"},
+  {"tau_disturbance[1]", Type::kReal, Causality::kInput, kTau + 0, 0, "N.m", "", "disturbance torque added on joint 1 (stance hip)"},
+  {"tau_disturbance[2]", Type::kReal, Causality::kInput, kTau + 1, 0, "N.m", "", "disturbance torque added on joint 2 (swing hip)"},
+  {"tau_disturbance[3]", Type::kReal, Causality::kInput, kTau + 2, 0, "N.m", "", "disturbance torque added on joint 3 (stance knee)"},
+  {"tau_disturbance[4]", Type::kReal, Causality::kInput, kTau + 3, 0, "N.m", "", "disturbance torque added on joint 4 (swing knee)"},
+  {"q[1]", Type::kReal, Causality::kOutput, kQ + 0, 0, "rad", "", "stance hip angle q1"},
+  {"q[2]", Type::kReal, Causality::kOutput, kQ + 1, 0, "rad", "", "swing hip angle q2"},
+  {"q[3]", Type::kReal, Causality::kOutput, kQ + 2, 0, "rad", "", "stance knee angle q3"},
+  {"q[4]", Type::kReal, Causality::kOutput, kQ + 3, 0, "rad", "", "swing knee angle q4"},
+  {"q[5]", Type::kReal, Causality::kOutput, kQ + 4, 0, "rad", "", "torso angle q5 from the vertical"},
+  {"dq[1]", Type::kReal, Causality::kOutput, kDq + 0, 0, "rad/s", "", "dq1/dt"},
+  {"dq[2]", Type::kReal, Causality::kOutput, kDq + 1, 0, "rad/s", "", "dq2/dt"},
+  {"dq[3]", Type::kReal, Causality::kOutput, kDq + 2, 0, "rad/s", "", "dq3/dt"},
+  {"dq[4]", Type::kReal, Causality::kOutput, kDq + 3, 0, "rad/s", "", "dq4/dt"},
+  {"dq[5]", Type::kReal, Causality::kOutput, kDq + 4, 0, "rad/s", "", "dq5/dt"},
+  {"u[1]", Type::kReal, Causality::kOutput, kU + 0, 0, "N.m", "", "controller torque on joint 1 (held; without the disturbance)"},
+  {"u[2]", Type::kReal, Causality::kOutput, kU + 1, 0, "N.m", "", "controller torque on joint 2"},
+  {"u[3]", Type::kReal, Causality::kOutput, kU + 2, 0, "N.m", "", "controller torque on joint 3"},
+  {"u[4]", Type::kReal, Causality::kOutput, kU + 3, 0, "N.m", "", "controller torque on joint 4"},
+  {"theta", Type::kReal, Causality::kOutput, kTheta, 0, "rad", "", "gait phase variable theta(q)"},
+  {"lyapunov", Type::kReal, Causality::kOutput, kLyapunov, 0, "", "",
+   "controller Lyapunov value at the current state: H_d (ida_pbc), V (pbc), |y|^2 (io_lin)"},
+  {"step_count", Type::kInteger, Causality::kOutput, kStepCount, 0, "", "", "steps completed (impacts)"},
+  {"last_step_period", Type::kReal, Causality::kOutput, kLastPeriod, 0, "s", "", "period of the last completed step (0 before)"},
+  {"last_step_length", Type::kReal, Causality::kOutput, kLastLength, 0, "m", "", "length of the last completed step (0 before)"},
+  {"hip_x", Type::kReal, Causality::kOutput, kHipX, 0, "m", "", "hip position, world x (the first stance foot at 0)"},
+  {"hip_z", Type::kReal, Causality::kOutput, kHipZ, 0, "m", "", "hip height above the ground"},
+  {"fallen", Type::kBoolean, Causality::kOutput, kFallen, 0, "", "",
+   "the walker stopped: it fell or an impact was invalid (outcome says which)"},
+  {"outcome", Type::kEnumeration, Causality::kOutput, kOutcome, 0, "", "Outcome", "state of the simulation"},
+};
+// clang-format on
+inline constexpr std::size_t kVariableCount = sizeof(kVariables) / sizeof(kVariables[0]);
+
+struct EnumItem {
+  const char* type;
+  const char* name;
+  int value;
+  const char* description;
+};
+inline constexpr EnumItem kEnumItems[] = {
+  {"Controller", "ida_pbc", kIdaPbc, "the paper's IDA-PBC tracking controller"},
+  {"Controller", "pbc", kPbc, "passivity-based HZD controller of [6] (Sadeghian et al. 2017)"},
+  {"Controller", "io_lin", kIoLin, "HZD input-output linearization with PD"},
+  {"Distribution", "signs", kSigns, "s_i = +1 or -1"},
+  {"Distribution", "uniform", kUniform, "s_i uniform in [-1, 1]"},
+  // Same values as bipedpbc::Outcome.
+  {"Outcome", "running", 0, "walking"},
+  {"Outcome", "completed", 1, "max_steps steps done"},
+  {"Outcome", "fell", 2, "fell (the log says which rule)"},
+  {"Outcome", "invalid_impact", 3, "an impact was physically impossible"},
+  {"Outcome", "solver_failure", 4, "the integrator or the controller failed"},
+};
+
+/// The variable of `type` (Enumeration counts as Integer) with value reference `ref`, or nullptr.
+inline const Variable* find_variable(Type type, unsigned ref) noexcept {
+  auto base = [](Type t) { return t == Type::kEnumeration ? Type::kInteger : t; };
+  for (const Variable& v : kVariables)
+    if (base(v.type) == base(type) && v.ref == ref) return &v;
+  return nullptr;
+}
+
+}  // namespace bipedpbc::fmu
