@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-debs=(g++ make libeigen3-dev libsundials-dev libgtest-dev nlohmann-json3-dev)
+debs=(g++ make libeigen3-dev libsundials-dev libgtest-dev nlohmann-json3-dev valgrind)
 python3 -c 'import venv, ensurepip' 2>/dev/null || debs+=(python3-venv python3-dev)
 missing=()
 for p in "${debs[@]}"; do
