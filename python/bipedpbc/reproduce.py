@@ -99,6 +99,9 @@ def _cs2_row(cs2, name, fraction):
 def _describe(r):
     if r is None:
         return "not run"
+    if r["status"] == "completed" and not r["success"]:
+        return (f"walks 20 steps but misses the success criteria (T off by {100 * r['period_error']:.1f} %, "
+                f"S by {100 * r['length_error']:.1f} %, Lyapunov value settled: {r['lyapunov_settled']})")
     if r["success"]:
         inc = r["increases_at_impacts"]
         return f"walks 20 steps; Lyapunov value at impacts rises at {len(inc)} of 19 impacts" if inc else \

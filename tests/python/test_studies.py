@@ -1,0 +1,143 @@
+"""Uncertainty protocol, Dask sweeps and `bipedpbc reproduce --quick`."""
+import csv
+import json
+import re
+
+import numpy as np
+import pytest
+
+import bipedpbc as bp
+from bipedpbc.reproduce import reproduce
+from bipedpbc.studies import SweepSpec, judge, run_case, save_table, success_rates, sweep
+
+FIELDS = [("torso", "mass"), ("femur", "mass"), ("tibia", "mass"), ("torso", "inertia"), ("femur", "inertia"),
+          ("tibia", "inertia"), ("torso", "com"), ("femur", "com"), ("tibia", "com"),
+          ("torso", "length"), ("femur", "length"), ("tibia", "length")]
+
+
+def splitmix64_units(seed, n):
+    """Independent splitmix64 (docs/uncertainty.md): n uniform numbers in [0, 1)."""
+    mask, state, out = (1 << 64) - 1, seed, []
+    for _ in range(n):
+        state = (state + 0x9E3779B97F4A7C15) & mask
+        z = state
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & mask
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & mask
+        z ^= z >> 31
+        out.append((z >> 11) * 2.0**-53)
+    return out
+
+
+def field(p, link, name):
+    return getattr(getattr(p, link), name)
+
+
+@pytest.mark.parametrize("distribution", ["signs", "uniform"])
+@pytest.mark.parametrize("lengths", [False, True])
+def test_perturbation_follows_the_protocol(distribution, lengths):
+    base, frac, seed = bp.Parameters.rabbit(), 0.3, 12345
+    p = base.perturbed(frac, seed, distribution, lengths)
+    units = splitmix64_units(seed, 12)
+    for i, (link, name) in enumerate(FIELDS):
+        if i >= 9 and not lengths:
+            expected = field(base, link, name)
+        else:
+            s = (-1.0 if units[i] < 0.5 else 1.0) if distribution == "signs" else 2 * units[i] - 1
+            expected = field(base, link, name) * (1 + frac * s)
+        assert field(p, link, name) == pytest.approx(expected, rel=1e-15), (link, name)
+    assert p.gravity == base.gravity
+    q = base.perturbed(frac, seed, distribution, lengths)
+    assert all(field(p, l, n) == field(q, l, n) for l, n in FIELDS)  # deterministic
+    r = base.perturbed(frac, seed + 1, distribution, lengths)
+    assert any(field(p, l, n) != field(r, l, n) for l, n in FIELDS)
+
+
+def test_perturbation_rejects_bad_input():
+    p = bp.Parameters.rabbit()
+    for frac in (-0.1, 1.0, float("nan")):
+        with pytest.raises(bp.Error, match="fraction"):
+            p.perturbed(frac, 1)
+    with pytest.raises(ValueError, match="distribution"):
+        p.perturbed(0.1, 1, "gauss")
+
+
+def test_run_case_row_and_judge():
+    row = run_case("ida-pbc", 0.0, 1, steps=20)
+    assert row["status"] == "completed" and row["steps"] == 20 and row["success"]
+    assert row["period_error"] < 0.02 and row["lyapunov_settled"]
+    gait = bp.Gait.default()
+    assert not judge([], 20, gait)["success"]
+    bad = [{"period": 0.6, "length": 0.4, "lyapunov_at_impact": 1e-6}] * 20
+    assert not judge(bad, 20, gait)["success"]
+
+
+@pytest.fixture(scope="module")
+def small_sweep():
+    spec = SweepSpec(controllers=("ida-pbc", "pbc"), fractions=(0.0, 0.3), draws=2, steps=20)
+    return spec, sweep(spec, workers=2, progress=False)
+
+
+def test_sweep_on_a_local_cluster(small_sweep, tmp_path):
+    spec, rows = small_sweep
+    cases = spec.cases()
+    assert len(rows) == len(cases) == 8
+    for row, case in zip(rows, cases):  # the rows come back in the order of the cases
+        assert (row["controller"], row["fraction"], row["seed"]) == (case["controller"], case["fraction"], case["seed"])
+        assert row["status"] in ("completed", "fell", "invalid_impact", "solver_failure", "invalid_model")
+    # each row equals the same case run here, outside Dask
+    direct = run_case(**cases[-1])
+    assert {k: direct[k] for k in ("status", "steps", "success")} == {k: rows[-1][k] for k in ("status", "steps", "success")}
+    rates = success_rates(rows)
+    assert rates[("ida-pbc", "", 0.0)] == 1.0 and rates[("pbc", "", 0.0)] == 1.0
+    path = save_table(rows, tmp_path / "t.csv")
+    with open(path) as f:
+        table = list(csv.DictReader(f))
+    assert len(table) == 8 and table[0]["controller"] == "ida-pbc"
+
+
+def test_sweep_rerun_with_the_same_seed_gives_the_same_table(small_sweep, tmp_path):
+    spec, rows = small_sweep
+    again = sweep(spec, workers=2, progress=False)
+    a = save_table(rows, tmp_path / "a.csv").read_bytes()
+    b = save_table(again, tmp_path / "b.csv").read_bytes()
+    assert a == b
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce")
+    report = reproduce(out, quick=True, workers=2, say=lambda s: None)
+    return out, report
+
+
+def test_reproduce_quick_writes_every_promised_file(quick):
+    out, report = quick
+    assert report == out / "report.md"
+    promised = ["report.md", "summary.json", "walking.gif", "sweeps/success_rate.csv", "sweeps/success_rate.png",
+                "sweeps/gain_map.csv", "sweeps/gain_map.png", "case_study_2/fig7_ida_pbc_40.png",
+                "case_study_2/fig8_pbc_40.png"]
+    promised += [f"case_study_1/cs1_ida-pbc_{f}.png" for f in
+                 ("fig2_limit_cycles", "fig3_period_length", "fig4_lyapunov", "fig5_q_tilde", "fig6_p_tilde")]
+    for f in promised:
+        assert (out / f).is_file() and (out / f).stat().st_size > 200, f
+    # every image the report shows exists
+    for ref in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report.read_text()):
+        assert (out / ref).is_file(), ref
+
+
+def test_reproduce_report_numbers_match_the_summary(quick):
+    out, report = quick
+    text = report.read_text()
+    summary = json.loads((out / "summary.json").read_text())
+    for name, entry in summary["case_study_1"]["controllers"].items():
+        assert f"| {name} | {entry['poincare']['spectral_radius']:.6f} |" in text
+    rate = summary["sweep"]["rates"]
+    with open(out / "sweeps" / "success_rate.csv") as f:
+        table = list(csv.DictReader(f))
+    for key, value in rate.items():
+        c, g, frac = key.split("|")
+        rows = [r for r in table if r["controller"] == c and abs(float(r["fraction"]) - float(frac)) < 1e-12]
+        assert np.mean([r["success"] == "True" for r in rows]) == pytest.approx(value)
+        assert f"{100 * value:.0f} %" in text
+    cs1 = summary["case_study_1"]["controllers"]["ida-pbc"]["continuous"]
+    assert f"fitted rate {cs1['decay_rate_first_step']:.2f}/s" in text
