@@ -1,6 +1,5 @@
 #include "bipedpbc/controllers.hpp"
 
-#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <string>
@@ -21,21 +20,82 @@ Controller::Controller(const Model& model, const Gait& gait) : model_(model), ga
   gait_.validate();
 }
 
+// Friend of Model (model.hpp): the model terms of the control laws at (q, dq), all from one
+// evaluation of the sines and cosines instead of one per term.
+struct ControlTerms {
+  enum Need { kPhase = 0, kBias = 1, kMass = 2, kMassRate = 4 };  // kPhase is always included
+
+  ControlTerms(const Model& model, const Gait& gait, const Vec5& q, const Vec5& dq,
+               int need) noexcept {
+    const Model::Trig t = model.trig(q);
+    const Model::ThetaTerms th = model.theta_terms_at(t, dq);
+    theta = th.theta;
+    grad = th.grad;
+    dtheta = grad.dot(dq);
+    curvature = th.curvature;
+    gait.desired(theta, hd, dhd, ddhd);
+    if (need & kBias) N = model.bias_forces_at(t, dq);
+    if (need & kMass) {
+      M = model.mass_matrix_at(t);
+      factored = Model::ldlt(M, ldlt);
+    }
+    if (need & kMassRate) dM = model.mass_matrix_rate_at(t, dq);
+  }
+  /// M^{-1} b (with kMass, if factored).
+  Vec5 solve(const Vec5& b) const noexcept { return Model::ldlt_solve(ldlt, b); }
+
+  // Always: theta, its rates and the desired outputs (as Controller::Phase).
+  double theta, dtheta;
+  Vec5 grad;         // d theta / dq
+  double curvature;  // dq' Hess(theta) dq
+  Vec4 hd, dhd, ddhd;
+  Vec5 N;            // kBias: C(q, dq) dq + G(q)
+  Mat5 M;            // kMass: M(q), and whether it could be factored
+  bool factored = false;
+  Model::Ldlt ldlt;
+  Mat5 dM;           // kMassRate: dM/dt
+};
+
 Controller::Phase Controller::phase(const Vec5& q, const Vec5& dq) const noexcept {
+  const ControlTerms m(model_, gait_, q, dq, ControlTerms::kPhase);
   Phase ph;
-  ph.theta = model_.theta(q);
-  ph.grad = model_.theta_gradient(q);
-  ph.dtheta = ph.grad.dot(dq);
-  ph.curvature = model_.theta_curvature(q, dq);
-  gait_.desired(ph.theta, ph.hd, ph.dhd, ph.ddhd);
+  ph.theta = m.theta;
+  ph.grad = m.grad;
+  ph.dtheta = m.dtheta;
+  ph.curvature = m.curvature;
+  ph.hd = m.hd;
+  ph.dhd = m.dhd;
+  ph.ddhd = m.ddhd;
   return ph;
 }
 
 namespace {
-// Solves (K0 - c g') u = r, the rank-one-updated system of the implicit laws.
-Status solve_rank_one(const Mat4& K0, const Vec4& c, const Vec4& g, const Vec4& r, Vec4& u) noexcept {
-  const Mat4 K = K0 - c * g.transpose();
-  u = K.partialPivLu().solve(r);
+// Inverse of a lower-triangular 4x4 (lower triangular too), by forward substitution.
+Mat4 lower_inverse(const Mat4& L) noexcept {
+  Mat4 X = Mat4::Zero();
+  const Vec4 d = L.diagonal().cwiseInverse();
+#pragma GCC unroll 4
+  for (int j = 0; j < 4; ++j) {
+    X(j, j) = d[j];
+#pragma GCC unroll 4
+    for (int i = j + 1; i < 4; ++i) {
+      double y = 0.0;
+#pragma GCC unroll 4
+      for (int m = j; m < i; ++m) y += L(i, m) * X(m, j);
+      X(i, j) = -y * d[i];
+    }
+  }
+  return X;
+}
+
+// Solves (K0 - c g') u = r, the rank-one-updated system of the implicit laws, by the
+// Sherman-Morrison formula given K0^{-1}: with a = K0^{-1} r and b = K0^{-1} c, g'u solves
+// g'u = g'a + (g'b)(g'u). A singular system gives a non-finite u (kNotFinite).
+Status solve_rank_one(const Mat4& K0_inv, const Vec4& c, const Vec4& g, const Vec4& r,
+                      Vec4& u) noexcept {
+  const Vec4 a = K0_inv * r;
+  const Vec4 b = K0_inv * c;
+  u = a + b * (g.dot(a) / (1.0 - g.dot(b)));
   return u.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 }  // namespace
@@ -53,30 +113,28 @@ Status IdaPbc::compute(const Vec5& q, const Vec5& dq, Vec4& u) noexcept {
   Vec5 p;
   const PhForm f = ph_form_from_velocity(model_, q, dq, p);
   if (f.status != Status::kOk) return f.status;
-  const Phase ph = phase(q, dq);
+  const ControlTerms ph(model_, gait_, q, dq, ControlTerms::kBias);
   const Mat4 Taa = f.T.topLeftCorner<4, 4>();
-  const auto Taa_lower = Taa.triangularView<Eigen::Lower>();
+  const Mat4 Taa_inv = lower_inverse(Taa);  // top-left block of T^{-1}
   const PhPartition part = partition(f);
 
   // Errors (paper §III-B): q~ = q_a - q_d, p~ = p_a - T_aa^{-1} dq_d.
   const Vec4 dqd = ph.dhd * ph.dtheta;
-  const Vec4 pd = Taa_lower.solve(dqd);
+  const Vec4 pd = Taa_inv * dqd;
   q_tilde_ = q.head<4>() - ph.hd;
   p_tilde_ = p.head<4>() - pd;
   const Vec4 R1q = R1_ * q_tilde_;
-  const Vec4 TinvR1q = Taa_lower.solve(R1q);
+  const Vec4 TinvR1q = Taa_inv * R1q;
   w2_ = TinvR1q + p_tilde_;
 
   // d/dt T_aa^{-1} = -T_aa^{-1} dT_aa/dt T_aa^{-1}, with dT/dt = sum_i dT/dq_i dq_i.
   Mat4 dTaa = Mat4::Zero();
   for (int i = 0; i < 4; ++i) dTaa.noalias() += f.dT[i].topLeftCorner<4, 4>() * dq[i];
-  const Mat4 Taa_inv = Taa_lower.solve(Mat4::Identity());
   const Mat4 dTaa_inv = -Taa_inv * dTaa * Taa_inv;
 
-  // ddtheta = ddtheta0 + g' u, from ddq = M^{-1}(B u - N) with M^{-1} = T T'.
-  const Vec5 N = model_.coriolis_vector(q, dq) + f.grad_V;
+  // ddtheta = ddtheta0 + g' u, from ddq = M^{-1}(B u - N) with M^{-1} = T T' and N = C dq + G.
   const Vec5 Minv_grad = f.T * (f.T.transpose() * ph.grad);
-  const double ddtheta0 = ph.curvature - Minv_grad.dot(N);
+  const double ddtheta0 = ph.curvature - Minv_grad.dot(ph.N);
   const Vec4 g = Minv_grad.head<4>();
   // dp_d = d/dt(T_aa^{-1}) dq_d + T_aa^{-1} (h_d'' dtheta^2 + h_d' ddtheta).
   const Vec4 c = Taa_inv * ph.dhd;  // coefficient of ddtheta in dp_d
@@ -88,7 +146,7 @@ Status IdaPbc::compute(const Vec5& q, const Vec5& dq, Vec4& u) noexcept {
   const Vec4 vt0 = -dTaa_inv * R1q + dpd0 - part.S_aa * pd - Taa.transpose() * (q_tilde_ - f.grad_V.head<4>()) +
                    (part.S_aa - R2_) * TinvR1q - Taa_inv * (R1_ * (Taa * p_tilde_)) - R2_ * p_tilde_;
   // T_aa' u = v_c + vt0 + c (g' u)
-  const Status s = solve_rank_one(Taa.transpose(), c, g, v_c_ + vt0, u);
+  const Status s = solve_rank_one(Taa_inv.transpose(), c, g, v_c_ + vt0, u);
   if (s != Status::kOk) return s;
   v_t_ = Taa.transpose() * u - v_c_;
   y_ = q_tilde_;
@@ -108,22 +166,19 @@ PassivityHzd::PassivityHzd(const Model& model, const Gait& gait, const Mat4& Kp,
 
 Status PassivityHzd::compute(const Vec5& q, const Vec5& dq, Vec4& u) noexcept {
   if (!q.allFinite() || !dq.allFinite()) return Status::kNotFinite;
-  const Mat5 M = model_.mass_matrix(q);
-  const Eigen::LLT<Mat5> llt(M);
-  if (llt.info() != Eigen::Success) return Status::kNotPositiveDefinite;
-  const Phase ph = phase(q, dq);
-  const Vec5 N = model_.coriolis_vector(q, dq) + model_.gravity_vector(q);
+  const ControlTerms ph(model_, gait_, q, dq,
+                        ControlTerms::kBias | ControlTerms::kMass | ControlTerms::kMassRate);
+  if (!ph.factored) return Status::kNotPositiveDefinite;
+  const Mat5& M = ph.M;
+  const Vec5& N = ph.N;
 
   // (5): Mbar = M_aa - M_au M_ua / M_uu, Nbar = N_a - M_au N_u / M_uu.
   const Vec4 Mau = M.block<4, 1>(0, 4);
   const double Muu = M(4, 4);
   const Mat4 Mbar = M.topLeftCorner<4, 4>() - Mau * Mau.transpose() / Muu;
   const Vec4 Nbar = N.head<4>() - Mau * (N[4] / Muu);
-  // dMbar/dt from dM/dt = sum_i dM/dq_i dq_i.
-  std::array<Mat5, 4> dM;
-  model_.mass_matrix_partials(q, dM);
-  Mat5 dMt = Mat5::Zero();
-  for (int i = 0; i < 4; ++i) dMt.noalias() += dM[i] * dq[i];
+  // dMbar/dt from dM/dt.
+  const Mat5& dMt = ph.dM;
   const Vec4 dMau = dMt.block<4, 1>(0, 4);
   const double dMuu = dMt(4, 4);
   const Mat4 dMbar = dMt.topLeftCorner<4, 4>() - (dMau * Mau.transpose() + Mau * dMau.transpose()) / Muu +
@@ -132,7 +187,7 @@ Status PassivityHzd::compute(const Vec5& q, const Vec5& dq, Vec4& u) noexcept {
 
   y_ = q.head<4>() - ph.hd;
   dy_ = dq.head<4>() - ph.dhd * ph.dtheta;
-  const Vec5 Minv_grad = llt.solve(ph.grad);
+  const Vec5 Minv_grad = ph.solve(ph.grad);
   const double ddtheta0 = ph.curvature - Minv_grad.dot(N);
   const Vec4 g = Minv_grad.head<4>();
   // hdd_d = h_d'' dtheta^2 + h_d' (ddtheta0 + g' u): u = r + (Mbar h_d') g' u.
@@ -154,16 +209,15 @@ IoLinearization::IoLinearization(const Model& model, const Gait& gait, const Mat
 
 Status IoLinearization::compute(const Vec5& q, const Vec5& dq, Vec4& u) noexcept {
   if (!q.allFinite() || !dq.allFinite()) return Status::kNotFinite;
-  const Eigen::LLT<Mat5> llt(model_.mass_matrix(q));
-  if (llt.info() != Eigen::Success) return Status::kNotPositiveDefinite;
-  const Phase ph = phase(q, dq);
-  const Vec5 N = model_.coriolis_vector(q, dq) + model_.gravity_vector(q);
+  const ControlTerms ph(model_, gait_, q, dq, ControlTerms::kBias | ControlTerms::kMass);
+  if (!ph.factored) return Status::kNotPositiveDefinite;
   // ddy = H0 ddq - h_d'' dtheta^2 - h_d' curvature, H0 = [I4 0] - h_d' grad(theta)'.
   Eigen::Matrix<double, 4, 5> H0 = -ph.dhd * ph.grad.transpose();
   H0.leftCols<4>() += Mat4::Identity();
-  const Eigen::Matrix<double, 5, 4> MinvB = llt.solve(Eigen::Matrix<double, 5, 4>::Identity());
+  Eigen::Matrix<double, 5, 4> MinvB;  // M^{-1} B
+  for (int j = 0; j < 4; ++j) MinvB.col(j) = ph.solve(Vec5::Unit(j));
   const Mat4 A = H0 * MinvB;  // decoupling matrix
-  const Vec4 b = -H0 * llt.solve(N) - ph.ddhd * (ph.dtheta * ph.dtheta) - ph.dhd * ph.curvature;
+  const Vec4 b = -H0 * ph.solve(ph.N) - ph.ddhd * (ph.dtheta * ph.dtheta) - ph.dhd * ph.curvature;
   y_ = q.head<4>() - ph.hd;
   dy_ = dq.head<4>() - ph.dhd * ph.dtheta;
   u = A.partialPivLu().solve(-Kp_ * y_ - Kd_ * dy_ - b);

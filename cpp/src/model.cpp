@@ -3,10 +3,14 @@
 // 1/2 dphi' M_phi dphi with M_phi_jk = D_jk cos(phi_j - phi_k) + I_j delta_jk, D = a' diag(m) a,
 // and M = A' M_phi A. The Christoffel form C_phi_jk = D_jk sin(phi_j - phi_k) dphi_k makes
 // dM_phi/dt - 2 C_phi skew, and the congruence with A keeps that. docs/model.md derives it.
+//
+// Speed: the constant A is applied by additions only (angles(), angles_transpose(),
+// congruence()); every public function evaluates trig() once; small fixed loops carry
+// `#pragma GCC unroll` (honoured by GCC and Clang), which roughly halves their cost.
 #include "bipedpbc/model.hpp"
 
-#include <Eigen/Cholesky>
 #include <Eigen/LU>
+#include <cassert>
 #include <cmath>
 
 namespace bipedpbc {
@@ -60,15 +64,130 @@ Model::Model(const Parameters& parameters) : params_(parameters) {
   top_ << lt, lf, T.length, 0, 0;
   knee2_ << lt, lf, 0, -lf, 0;
   foot2_ << lt, lf, 0, -lf, -lt;
+
+#ifndef NDEBUG
+  // angles(), angles_transpose() and congruence() hard-code A_: check them against it.
+  for (int i = 0; i < 5; ++i) {
+    assert(angles(Vec5::Unit(i)) == A_.col(i));
+    assert(angles_transpose(Vec5::Unit(i)) == A_.row(i).transpose());
+    for (int j = 0; j < 5; ++j) {
+      Mat5 E = Mat5::Zero();
+      E(i, j) = 1.0;
+      assert(congruence(E) == A_.transpose() * E * A_);
+    }
+  }
+#endif
+}
+
+// ---- the constant angle map A, without multiplications --------------------------------------
+//      q1  q2  q3  q4  q5
+//     -1,  0,  1,  0,  1    stance tibia
+//     -1,  0,  0,  0,  1    stance femur
+//      0,  0,  0,  0,  1    torso
+//      0, -1,  0,  0,  1    swing femur
+//      0, -1,  0,  1,  1    swing tibia
+
+Vec5 Model::angles(const Vec5& q) noexcept {
+  Vec5 phi;
+  phi[kStanceFemur] = q[4] - q[0];
+  phi[kStanceTibia] = phi[kStanceFemur] + q[2];
+  phi[kTorso] = q[4];
+  phi[kSwingFemur] = q[4] - q[1];
+  phi[kSwingTibia] = phi[kSwingFemur] + q[3];
+  return phi;
+}
+
+Vec5 Model::angles_transpose(const Vec5& v) noexcept {
+  Vec5 r;
+  r << -v[0] - v[1], -v[3] - v[4], v[0], v[4], v.sum();
+  return r;
+}
+
+Mat5 Model::congruence(const Mat5& X) noexcept {
+  // Y = X A column by column, then A' Y row by row (the columns of A are the patterns above;
+  // the last, all ones, is the sum of all five, formed from the partial sums).
+  Mat5 Y;
+  Y.col(0) = -(X.col(0) + X.col(1));
+  Y.col(1) = -(X.col(3) + X.col(4));
+  Y.col(2) = X.col(0);
+  Y.col(3) = X.col(4);
+  Y.col(4) = X.col(2) - Y.col(0) - Y.col(1);
+  Mat5 Z;
+  Z.row(0) = -(Y.row(0) + Y.row(1));
+  Z.row(1) = -(Y.row(3) + Y.row(4));
+  Z.row(2) = Y.row(0);
+  Z.row(3) = Y.row(4);
+  Z.row(4) = Y.row(2) - Z.row(0) - Z.row(1);
+  return Z;
+}
+
+// ---- M = L D L' ------------------------------------------------------------------------------
+
+bool Model::ldlt(const Mat5& M, Ldlt& f) noexcept {
+  // Column by column, as Eigen::LLT's unblocked algorithm but without square roots (their
+  // latency is on the critical path). d_k is LLT's pivot before its square root, so the test
+  // d_k <= 0 is LLT's; a NaN pivot passes it and propagates into a non-finite solution.
+  Mat5& L = f.L;
+  Vec5 d;
+#pragma GCC unroll 5
+  for (int k = 0; k < 5; ++k) {
+    Vec5 w;  // w_m = L_km d_m
+    double x = M(k, k);
+#pragma GCC unroll 5
+    for (int m = 0; m < k; ++m) {
+      w[m] = L(k, m) * d[m];
+      x -= L(k, m) * w[m];
+    }
+    if (x <= 0.0) return false;
+    d[k] = x;
+    const double r = f.inv_d[k] = 1.0 / x;
+#pragma GCC unroll 5
+    for (int i = k + 1; i < 5; ++i) {
+      double y = M(i, k);
+#pragma GCC unroll 5
+      for (int m = 0; m < k; ++m) y -= L(i, m) * w[m];
+      L(i, k) = y * r;
+    }
+  }
+  return true;
+}
+
+Vec5 Model::ldlt_solve(const Ldlt& f, const Vec5& b) noexcept {
+  const Mat5& L = f.L;
+  Vec5 x;
+#pragma GCC unroll 5
+  for (int i = 0; i < 5; ++i) {  // L y = b (unit diagonal)
+    double y = b[i];
+#pragma GCC unroll 5
+    for (int m = 0; m < i; ++m) y -= L(i, m) * x[m];
+    x[i] = y;
+  }
+  x = x.cwiseProduct(f.inv_d);    // D z = y
+#pragma GCC unroll 5
+  for (int i = 3; i >= 0; --i) {  // L' x = z
+    double y = x[i];
+#pragma GCC unroll 5
+    for (int m = i + 1; m < 5; ++m) y -= L(m, i) * x[m];
+    x[i] = y;
+  }
+  return x;
 }
 
 Model::Trig Model::trig(const Vec5& q) const noexcept {
-  const Vec5 phi = A_ * q;
+  const Vec5 phi = angles(q);
   Trig t;
   for (int k = 0; k < 5; ++k) {
     t.s[k] = std::sin(phi[k]);
     t.c[k] = std::cos(phi[k]);
   }
+  return t;
+}
+
+Model::Trig Model::hip_trig(const Vec5& q) noexcept {
+  const double phi_femur = q[4] - q[0], phi_tibia = phi_femur + q[2];  // as in angles()
+  Trig t;
+  t.s << std::sin(phi_tibia), std::sin(phi_femur), 0.0, 0.0, 0.0;
+  t.c << std::cos(phi_tibia), std::cos(phi_femur), 0.0, 0.0, 0.0;
   return t;
 }
 
@@ -78,10 +197,10 @@ Vec2 Model::point_position(const Vec5& coeff, const Trig& t) const noexcept {
 
 Mat25 Model::point_jacobian(const Vec5& coeff, const Trig& t) const noexcept {
   // d/dphi_k of coeff_k (sin, cos) = coeff_k (cos, -sin); then chain through phi = A q.
-  Mat25 Jphi;
-  Jphi.row(0) = coeff.cwiseProduct(t.c).transpose();
-  Jphi.row(1) = -coeff.cwiseProduct(t.s).transpose();
-  return Jphi * A_;
+  Mat25 J;
+  J.row(0) = angles_transpose(coeff.cwiseProduct(t.c)).transpose();
+  J.row(1) = -angles_transpose(coeff.cwiseProduct(t.s)).transpose();
+  return J;
 }
 
 Points Model::points(const Vec5& q) const noexcept {
@@ -106,35 +225,47 @@ Mat25 Model::center_of_mass_jacobian(const Vec5& q) const noexcept {
 }
 
 double Model::theta(const Vec5& q) const noexcept {
-  const Vec2 h = hip(q);
+  const Vec2 h = point_position(hip_, hip_trig(q));
   return std::atan2(h.x(), h.y());
 }
 
 Vec5 Model::theta_gradient(const Vec5& q) const noexcept {
-  const Trig t = trig(q);
-  const Vec2 h = point_position(hip_, t);
-  const Mat25 J = point_jacobian(hip_, t);
-  return (h.y() * J.row(0) - h.x() * J.row(1)).transpose() / h.squaredNorm();
+  return theta_terms_at(hip_trig(q), Vec5::Zero()).grad;
 }
 
 double Model::theta_curvature(const Vec5& q, const Vec5& v) const noexcept {
-  // theta = atan2(x, z) of the hip; along q + e v: x' = J_x v, x'' = -sum_k a_k sin(phi_k) phi_k'^2.
-  const Trig t = trig(q);
-  const Vec2 h = point_position(hip_, t);
-  const Vec2 d = point_jacobian(hip_, t) * v;
-  const Vec5 w = (A_ * v).cwiseAbs2().cwiseProduct(hip_);
-  const Vec2 dd(-w.dot(t.s), -w.dot(t.c));
-  const double r2 = h.squaredNorm();
-  const double cross = h.y() * d.x() - h.x() * d.y();
-  return (h.y() * dd.x() - h.x() * dd.y()) / r2 - 2.0 * cross * h.dot(d) / (r2 * r2);
+  return theta_terms_at(hip_trig(q), v).curvature;
+}
+
+Model::ThetaTerms Model::theta_terms_at(const Trig& t, const Vec5& v) const noexcept {
+  // The hip is a0 (sin, cos)(phi0) + a1 (sin, cos)(phi1) (stance tibia and femur) and
+  // theta = atan2(x, z). Along q + e v: x' = sum_k a_k cos(phi_k) phi_k',
+  // x'' = -sum_k a_k sin(phi_k) phi_k'^2 (phi'' = 0), likewise z with (cos, -sin).
+  const double a0 = hip_[kStanceTibia], a1 = hip_[kStanceFemur];
+  const double x = a0 * t.s[0] + a1 * t.s[1], z = a0 * t.c[0] + a1 * t.c[1];
+  const double r2 = x * x + z * z;
+  const double xc0 = a0 * t.c[0], xc1 = a1 * t.c[1];  // dx/dphi_k
+  const double zs0 = -a0 * t.s[0], zs1 = -a1 * t.s[1];  // dz/dphi_k
+  ThetaTerms r;
+  r.theta = std::atan2(x, z);
+  // d theta/dphi_k = (z dx/dphi_k - x dz/dphi_k) / r2 for k = 0, 1, then through A'.
+  const double g0 = (z * xc0 - x * zs0) / r2, g1 = (z * xc1 - x * zs1) / r2;
+  r.grad << -(g0 + g1), 0.0, g0, 0.0, g0 + g1;
+  const double dphi1 = v[4] - v[0], dphi0 = dphi1 + v[2];  // as in angles()
+  const double dx = xc0 * dphi0 + xc1 * dphi1, dz = zs0 * dphi0 + zs1 * dphi1;
+  const double w0 = a0 * dphi0 * dphi0, w1 = a1 * dphi1 * dphi1;
+  const double ddx = -(w0 * t.s[0] + w1 * t.s[1]), ddz = -(w0 * t.c[0] + w1 * t.c[1]);
+  const double cross = z * dx - x * dz;
+  r.curvature = (z * ddx - x * ddz) / r2 - 2.0 * cross * (x * dx + z * dz) / (r2 * r2);
+  return r;
 }
 
 Vec2 Model::center_of_mass_acceleration(const Vec5& q, const Vec5& dq,
                                         const Vec5& ddq) const noexcept {
   // c = sum_k b_k (sin, cos)(phi_k) / m: c'' = sum_k b_k [phi_k'' (cos, -sin) - phi_k'^2 (sin, cos)] / m
   const Trig t = trig(q);
-  const Vec5 w1 = (A_ * ddq).cwiseProduct(b_);
-  const Vec5 w2 = (A_ * dq).cwiseAbs2().cwiseProduct(b_);
+  const Vec5 w1 = angles(ddq).cwiseProduct(b_);
+  const Vec5 w2 = angles(dq).cwiseAbs2().cwiseProduct(b_);
   return Vec2(w1.dot(t.c) - w2.dot(t.s), -w1.dot(t.s) - w2.dot(t.c)) / params_.total_mass();
 }
 
@@ -144,65 +275,97 @@ Vec2 Model::stance_force(const Vec5& q, const Vec5& dq, const Vec5& ddq) const n
   return params_.total_mass() * f;
 }
 
-Mat5 Model::mass_matrix(const Vec5& q) const noexcept {
-  const Trig t = trig(q);
+Mat5 Model::mass_matrix(const Vec5& q) const noexcept { return mass_matrix_at(trig(q)); }
+
+Mat5 Model::mass_matrix_at(const Trig& t) const noexcept {
   Mat5 Mphi;
+#pragma GCC unroll 5
   for (int j = 0; j < 5; ++j) {
     Mphi(j, j) = D_(j, j) + I_[j];
+#pragma GCC unroll 5
     for (int k = j + 1; k < 5; ++k) {
       Mphi(j, k) = Mphi(k, j) = D_(j, k) * (t.c[j] * t.c[k] + t.s[j] * t.s[k]);
     }
   }
-  Mat5 M = A_.transpose() * Mphi * A_;
+  Mat5 M = congruence(Mphi);
   M.diagonal() += rotor_;
   return M;
 }
 
-void Model::mass_matrix_partials(const Vec5& q, std::array<Mat5, 4>& dM) const noexcept {
-  const Trig t = trig(q);
+Mat5 Model::sine_weights(const Trig& t) const noexcept {
   Mat5 Sd;  // D_jk sin(phi_j - phi_k), antisymmetric
+#pragma GCC unroll 5
   for (int j = 0; j < 5; ++j) {
     Sd(j, j) = 0.0;
+#pragma GCC unroll 5
     for (int k = j + 1; k < 5; ++k) {
       Sd(j, k) = D_(j, k) * (t.s[j] * t.c[k] - t.c[j] * t.s[k]);
       Sd(k, j) = -Sd(j, k);
     }
   }
+  return Sd;
+}
+
+void Model::mass_matrix_partials(const Vec5& q, std::array<Mat5, 4>& dM) const noexcept {
+  mass_matrix_partials_at(trig(q), dM);
+}
+
+void Model::mass_matrix_partials_at(const Trig& t, std::array<Mat5, 4>& dM) const noexcept {
+  const Mat5 Sd = sine_weights(t);
+#pragma GCC unroll 5
   for (int i = 0; i < 4; ++i) {
-    // dM_phi_jk/dq_i = -D_jk sin(phi_j - phi_k) (A_ji - A_ki)
+    // dM_phi_jk/dq_i = -D_jk sin(phi_j - phi_k) (A_ji - A_ki), with A_:i = angles(e_i)
+    const Vec5 a = angles(Vec5::Unit(i));
     Mat5 dMphi;
-    for (int j = 0; j < 5; ++j)
-      for (int k = 0; k < 5; ++k) dMphi(j, k) = -Sd(j, k) * (A_(j, i) - A_(k, i));
-    dM[i] = A_.transpose() * dMphi * A_;
+#pragma GCC unroll 5
+    for (int j = 0; j < 5; ++j) {
+      dMphi(j, j) = 0.0;
+#pragma GCC unroll 5
+      for (int k = j + 1; k < 5; ++k) dMphi(j, k) = dMphi(k, j) = -Sd(j, k) * (a[j] - a[k]);
+    }
+    dM[i] = congruence(dMphi);
   }
+}
+
+Mat5 Model::mass_matrix_rate_at(const Trig& t, const Vec5& dq) const noexcept {
+  // sum_i dq_i (A_ji - A_ki) = dphi_j - dphi_k with dphi = A (dq1..dq4, 0): dq5 cancels exactly.
+  Vec5 dqa = dq;
+  dqa[4] = 0.0;
+  const Vec5 dphi = angles(dqa);
+  const Mat5 Sd = sine_weights(t);
+  Mat5 dMphi;
+#pragma GCC unroll 5
+  for (int j = 0; j < 5; ++j) {
+    dMphi(j, j) = 0.0;
+#pragma GCC unroll 5
+    for (int k = j + 1; k < 5; ++k) dMphi(j, k) = dMphi(k, j) = -Sd(j, k) * (dphi[j] - dphi[k]);
+  }
+  return congruence(dMphi);
 }
 
 Mat5 Model::coriolis_matrix(const Vec5& q, const Vec5& dq) const noexcept {
-  const Trig t = trig(q);
-  const Vec5 dphi = A_ * dq;
-  Mat5 Cphi;
-  for (int j = 0; j < 5; ++j)
-    for (int k = 0; k < 5; ++k)
-      Cphi(j, k) = D_(j, k) * (t.s[j] * t.c[k] - t.c[j] * t.s[k]) * dphi[k];
-  return A_.transpose() * Cphi * A_;
+  const Mat5 Sd = sine_weights(trig(q));
+  const Vec5 dphi = angles(dq);
+  return congruence(Sd * dphi.asDiagonal());  // C_phi_jk = D_jk sin(phi_j - phi_k) dphi_k
 }
 
 Vec5 Model::coriolis_vector(const Vec5& q, const Vec5& dq) const noexcept {
-  const Trig t = trig(q);
-  const Vec5 dphi = A_ * dq;
-  const Vec5 dphi2 = dphi.cwiseAbs2();
-  Vec5 cphi;
-  for (int j = 0; j < 5; ++j) {
-    double acc = 0.0;
-    for (int k = 0; k < 5; ++k) acc += D_(j, k) * (t.s[j] * t.c[k] - t.c[j] * t.s[k]) * dphi2[k];
-    cphi[j] = acc;
-  }
-  return A_.transpose() * cphi;
+  return coriolis_vector_at(trig(q), dq);
 }
 
-Vec5 Model::gravity_vector(const Vec5& q) const noexcept {
-  const Trig t = trig(q);
-  return A_.transpose() * (-params_.gravity * b_.cwiseProduct(t.s));
+Vec5 Model::coriolis_vector_at(const Trig& t, const Vec5& dq) const noexcept {
+  return angles_transpose(sine_weights(t) * angles(dq).cwiseAbs2());
+}
+
+Vec5 Model::gravity_vector(const Vec5& q) const noexcept { return gravity_vector_at(trig(q)); }
+
+Vec5 Model::gravity_vector_at(const Trig& t) const noexcept {
+  return angles_transpose(-params_.gravity * b_.cwiseProduct(t.s));
+}
+
+Vec5 Model::bias_forces_at(const Trig& t, const Vec5& dq) const noexcept {
+  return angles_transpose(sine_weights(t) * angles(dq).cwiseAbs2() -
+                          params_.gravity * b_.cwiseProduct(t.s));
 }
 
 double Model::kinetic_energy(const Vec5& q, const Vec5& dq) const noexcept {
@@ -219,11 +382,12 @@ double Model::angular_momentum(const Vec5& q, const Vec5& dq) const noexcept {
 
 Status Model::forward_dynamics(const Vec5& q, const Vec5& dq, const Vec4& u,
                                Vec5& ddq) const noexcept {
-  const Eigen::LLT<Mat5> llt(mass_matrix(q));
-  if (llt.info() != Eigen::Success) return Status::kNotPositiveDefinite;
-  Vec5 rhs = -coriolis_vector(q, dq) - gravity_vector(q);
+  const Trig t = trig(q);
+  Ldlt f;
+  if (!ldlt(mass_matrix_at(t), f)) return Status::kNotPositiveDefinite;
+  Vec5 rhs = -bias_forces_at(t, dq);
   rhs.head<4>() += u;
-  ddq = llt.solve(rhs);
+  ddq = ldlt_solve(f, rhs);
   return ddq.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 
@@ -244,7 +408,7 @@ ImpactResult Model::impact(const Vec5& q, const Vec5& dq) const noexcept {
   const Mat25 Jf = point_jacobian(foot2_, t);
 
   Mat9 K = Mat9::Zero();
-  K.topLeftCorner<5, 5>() = mass_matrix(q);
+  K.topLeftCorner<5, 5>() = mass_matrix_at(t);
   K.block<5, 2>(0, 5) = mJc.transpose();
   K.block<2, 5>(5, 0) = mJc;
   K.block<2, 2>(5, 5) = mtot * Eigen::Matrix2d::Identity();

@@ -98,12 +98,58 @@ class Model {
   static Vec5 relabel(const Vec5& q) noexcept;
 
  private:
+  // Internal fast paths, not API. Every hot function computes the sines and cosines of phi once
+  // (trig()) and evaluates its terms from them with the *_at helpers; the pH form
+  // (hamiltonian.cpp) and the control laws (controllers.cpp) do the same through these friends.
+  friend struct PhFormTerms;
+  friend struct ControlTerms;
+
   struct Trig {
     Vec5 s, c;  // sin and cos of the absolute angles phi
   };
   Trig trig(const Vec5& q) const noexcept;
+  /// Only s[0..1], c[0..1] (the stance leg, all that the hip and theta need); the rest are 0.
+  static Trig hip_trig(const Vec5& q) noexcept;
   Mat25 point_jacobian(const Vec5& coeff, const Trig& t) const noexcept;
   Vec2 point_position(const Vec5& coeff, const Trig& t) const noexcept;
+
+  // The public dynamics and theta functions, from precomputed trig().
+  Mat5 mass_matrix_at(const Trig& t) const noexcept;
+  void mass_matrix_partials_at(const Trig& t, std::array<Mat5, 4>& dM) const noexcept;
+  /// dM/dt = sum_i dM/dq_i dq_i, with one congruence instead of four.
+  Mat5 mass_matrix_rate_at(const Trig& t, const Vec5& dq) const noexcept;
+  Vec5 coriolis_vector_at(const Trig& t, const Vec5& dq) const noexcept;
+  Vec5 gravity_vector_at(const Trig& t) const noexcept;
+  /// C dq + G.
+  Vec5 bias_forces_at(const Trig& t, const Vec5& dq) const noexcept;
+  /// theta, its gradient and its curvature v' Hess v from the stance-leg entries of t.
+  struct ThetaTerms {
+    double theta;
+    Vec5 grad;
+    double curvature;
+  };
+  ThetaTerms theta_terms_at(const Trig& t, const Vec5& v) const noexcept;
+  /// D_jk sin(phi_j - phi_k) (antisymmetric).
+  Mat5 sine_weights(const Trig& t) const noexcept;
+
+  // The constant map A (A_ below) without multiplications: phi = A q, A' v and A' X A.
+  // A_ stays the documented source; the constructor checks these against it (debug builds).
+  static Vec5 angles(const Vec5& q) noexcept;
+  static Vec5 angles_transpose(const Vec5& v) noexcept;
+  static Mat5 congruence(const Mat5& X) noexcept;
+
+  /// M = L D L' for a 5x5 SPD matrix (the square-root-free Cholesky factorization): L unit lower
+  /// triangular (its strict lower triangle is stored), D = diag(1 / inv_d). Only the lower
+  /// triangle of M is read.
+  struct Ldlt {
+    Mat5 L;
+    Vec5 inv_d;
+  };
+  /// false if a pivot d_k is <= 0 (the test of Eigen::LLT, whose pivots before the square root
+  /// are the same d_k).
+  static bool ldlt(const Mat5& M, Ldlt& f) noexcept;
+  /// x with M x = b.
+  static Vec5 ldlt_solve(const Ldlt& f, const Vec5& b) noexcept;
 
   Parameters params_;
   Mat5 A_;        // phi = A q
