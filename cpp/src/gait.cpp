@@ -1,11 +1,11 @@
 #include "bipedpbc/gait.hpp"
 
+#include "file_io.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <iterator>
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 namespace bipedpbc {
 namespace {
@@ -194,21 +194,9 @@ std::string Gait::to_json() const {
 }
 
 Gait Gait::load(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw Error("cannot open gait file '" + path + "'");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  try {
-    return from_json(ss.str());
-  } catch (const Error& e) {
-    throw Error("'" + path + "': " + e.what());
-  }
+  return detail::parse_file(path, "gait file", [](const std::string& text) { return from_json(text); });
 }
 
-void Gait::save(const std::string& path) const {
-  std::ofstream out(path);
-  if (!out) throw Error("cannot write gait file '" + path + "'");
-  out << to_json();
-}
+void Gait::save(const std::string& path) const { detail::write_file(path, to_json(), "gait file"); }
 
 }  // namespace bipedpbc

@@ -1,9 +1,10 @@
 #include "bipedpbc/parameters.hpp"
 
+#include "file_io.hpp"
+
 #include <cmath>
-#include <fstream>
-#include <nlohmann/json.hpp>
 #include <sstream>
+#include <nlohmann/json.hpp>
 
 #include "bipedpbc/errors.hpp"
 
@@ -139,15 +140,7 @@ Parameters Parameters::from_json(const std::string& text) {
 }
 
 Parameters Parameters::load(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw Error("cannot open parameter file '" + path + "'");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  try {
-    return from_json(ss.str());
-  } catch (const Error& e) {
-    throw Error("'" + path + "': " + e.what());
-  }
+  return detail::parse_file(path, "parameter file", [](const std::string& text) { return from_json(text); });
 }
 
 std::string Parameters::to_json() const {
@@ -161,10 +154,6 @@ std::string Parameters::to_json() const {
   return j.dump(2) + "\n";
 }
 
-void Parameters::save(const std::string& path) const {
-  std::ofstream out(path);
-  if (!out) throw Error("cannot write parameter file '" + path + "'");
-  out << to_json();
-}
+void Parameters::save(const std::string& path) const { detail::write_file(path, to_json(), "parameter file"); }
 
 }  // namespace bipedpbc

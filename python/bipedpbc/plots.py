@@ -329,6 +329,7 @@ def walking_animation(result, model: Model, path: Path, fps: int = 25, seconds: 
     frames = np.searchsorted(t, np.arange(0.0, end, 1.0 / fps))
     foot_x = result.hip_x - np.array([model.hip(q)[0] for q in result.q])
     fig, ax = plt.subplots(figsize=(7, 3.2))
+    fig.subplots_adjust(bottom=0.18)  # room for the x label
 
     def draw(k):
         i = frames[k]
