@@ -25,33 +25,9 @@ using test::Random;
 using X = Eigen::Matrix<double, 10, 1>;
 using Vec8 = Eigen::Matrix<double, 8, 1>;
 
-// The shipped gait, found from this file's path (CMake passes absolute source paths).
-std::string gait_path() {
-  const std::string file = __FILE__;
-  const auto pos = file.rfind("tests/cpp/");
-  return (pos == std::string::npos ? std::string("./") : file.substr(0, pos)) +
-         "python/bipedpbc/data/rabbit_T0.5_S0.4.json";
-}
-const Gait& gait() {
-  static const Gait g = Gait::load(gait_path());
-  return g;
-}
-const Model& model() {
-  static const Model m(gait().parameters);
-  return m;
-}
-
-// The documented off-orbit start of the case studies (python/bipedpbc/simulation.py).
-std::pair<Vec5, Vec5> off_orbit() {
-  static const std::pair<Vec5, Vec5> start = [] {
-    const ZeroDynamics zd(model(), gait());
-    const GaitSample s = zd.sample_at(gait().theta_plus);
-    Vec5 q = s.q;
-    q.head<4>() += (Vec4() << 0.02, -0.02, 0.03, 0.05).finished();
-    return std::make_pair(q, Vec5(0.9 * s.dq));
-  }();
-  return start;
-}
+using test::gait;
+using test::model;
+using test::off_orbit;
 
 Mat4 spd(std::uint32_t seed, double lo, double hi) {
   Random rng(seed);

@@ -1,9 +1,11 @@
 #pragma once
-// Helpers shared by the GoogleTest suite: seeded random states, central differences and a
-// scaled error measure.
+// Helpers shared by the GoogleTest suite: seeded random states, central differences, a
+// scaled error measure, the shipped gait and the case-study start.
 #include <algorithm>
 #include <cstdint>
 #include <random>
+#include <string>
+#include <utility>
 
 #include "bipedpbc/bipedpbc.hpp"
 
@@ -43,6 +45,34 @@ auto derivative(F&& f, double h = 1e-5) {
 template <class A, class B>
 double error(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) {
   return (a - b).norm() / std::max(1.0, b.norm());
+}
+
+/// The shipped gait, found from this header's path (CMake passes absolute source paths).
+inline std::string gait_path() {
+  const std::string file = __FILE__;
+  const auto pos = file.rfind("tests/cpp/");
+  return (pos == std::string::npos ? std::string("./") : file.substr(0, pos)) +
+         "python/bipedpbc/data/rabbit_T0.5_S0.4.json";
+}
+inline const Gait& gait() {
+  static const Gait g = Gait::load(gait_path());
+  return g;
+}
+/// The robot the shipped gait was designed for.
+inline const Model& model() {
+  static const Model m(gait().parameters);
+  return m;
+}
+/// The documented off-orbit start of the case studies (python/bipedpbc/simulation.py).
+inline std::pair<Vec5, Vec5> off_orbit() {
+  static const std::pair<Vec5, Vec5> start = [] {
+    const ZeroDynamics zd(model(), gait());
+    const GaitSample s = zd.sample_at(gait().theta_plus);
+    Vec5 q = s.q;
+    q.head<4>() += (Vec4() << 0.02, -0.02, 0.03, 0.05).finished();
+    return std::make_pair(q, Vec5(0.9 * s.dq));
+  }();
+  return start;
 }
 
 /// Finite-difference tolerance for error(): well above the ~1e-10 accuracy of derivative().
