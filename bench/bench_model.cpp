@@ -26,20 +26,15 @@
 
 #include "bipedpbc/hamiltonian.hpp"
 #include "bipedpbc/model.hpp"
+#include "bench_util.hpp"
 
-#ifndef BIPEDPBC_BENCH_BUILD_TYPE
-#define BIPEDPBC_BENCH_BUILD_TYPE "unknown"
-#endif
-#ifndef BIPEDPBC_BENCH_CXX
-#define BIPEDPBC_BENCH_CXX "unknown"
-#endif
 
 namespace {
 
 using namespace bipedpbc;
-using Clock = std::chrono::steady_clock;
-
-volatile double g_sink = 0.0;
+using bench::Clock;
+using bench::g_sink;
+using bench::load_average;
 
 constexpr int kStates = 64;  // power of two: the ring index is i & (kStates - 1)
 
@@ -134,13 +129,6 @@ bool parse(int argc, char** argv, Options& opt) {
     }
   }
   return opt.batches >= 1 && opt.batch_ms > 0;
-}
-
-// 1-minute load average (Linux), or -1. Other processes on the CPUs distort every number here.
-double load_average() {
-  std::ifstream f("/proc/loadavg");
-  double load = -1.0;
-  return (f >> load) ? load : -1.0;
 }
 
 const char* guard_state() {

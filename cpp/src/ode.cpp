@@ -7,10 +7,79 @@
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 
 namespace bipedpbc {
+
+namespace {
+// Debian's libsundials is compiled without optimization (its N_VLinearSum_Serial spills every
+// argument to the stack and costs ~300 instructions for 10 elements), and CVODE spends most of
+// a step in these vector kernels. The serial vector's operations table is public API, so the
+// ones CVODE uses per step are replaced by these optimized loops (same definitions; outputs may
+// alias inputs, so every element is read before it is written).
+struct SerialKernels {
+  static sunindextype n(N_Vector v) { return NV_LENGTH_S(v); }
+  static double* d(N_Vector v) { return NV_DATA_S(v); }
+  static void linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
+    const double *xd = d(x), *yd = d(y);
+    double* zd = d(z);
+    for (sunindextype i = 0, m = n(x); i < m; ++i) zd[i] = a * xd[i] + b * yd[i];
+  }
+  static void constant(realtype c, N_Vector z) {
+    double* zd = d(z);
+    for (sunindextype i = 0, m = n(z); i < m; ++i) zd[i] = c;
+  }
+  static void scale(realtype c, N_Vector x, N_Vector z) {
+    const double* xd = d(x);
+    double* zd = d(z);
+    for (sunindextype i = 0, m = n(x); i < m; ++i) zd[i] = c * xd[i];
+  }
+  static realtype wsqrsum(N_Vector x, N_Vector w) {
+    const double *xd = d(x), *wd = d(w);
+    double sum = 0.0;
+    for (sunindextype i = 0, m = n(x); i < m; ++i) sum += (xd[i] * wd[i]) * (xd[i] * wd[i]);
+    return sum;
+  }
+  static realtype wrms_norm(N_Vector x, N_Vector w) {
+    return std::sqrt(wsqrsum(x, w) / static_cast<double>(n(x)));
+  }
+  static int linear_combination(int nv, realtype* c, N_Vector* X, N_Vector z) {
+    double* zd = d(z);
+    for (sunindextype i = 0, m = n(z); i < m; ++i) {
+      double sum = 0.0;
+      for (int j = 0; j < nv; ++j) sum += c[j] * d(X[j])[i];
+      zd[i] = sum;
+    }
+    return 0;
+  }
+  static int scale_add_multi(int nv, realtype* a, N_Vector x, N_Vector* Y, N_Vector* Z) {
+    const double* xd = d(x);
+    for (int j = 0; j < nv; ++j) {
+      const double* yd = d(Y[j]);
+      double* zd = d(Z[j]);
+      for (sunindextype i = 0, m = n(x); i < m; ++i) zd[i] = a[j] * xd[i] + yd[i];
+    }
+    return 0;
+  }
+  static int scale_vector_array(int nv, realtype* c, N_Vector* X, N_Vector* Z) {
+    for (int j = 0; j < nv; ++j) scale(c[j], X[j], Z[j]);
+    return 0;
+  }
+  static void install(N_Vector v) {
+    N_VEnableFusedOps_Serial(v, SUNTRUE);
+    v->ops->nvlinearsum = linear_sum;
+    v->ops->nvconst = constant;
+    v->ops->nvscale = scale;
+    v->ops->nvwsqrsumlocal = wsqrsum;
+    v->ops->nvwrmsnorm = wrms_norm;
+    v->ops->nvlinearcombination = linear_combination;
+    v->ops->nvscaleaddmulti = scale_add_multi;
+    v->ops->nvscalevectorarray = scale_vector_array;
+  }
+};
+}  // namespace
 
 struct OdeCallbacks {
   static int rhs(realtype t, N_Vector y, N_Vector ydot, void* data) {
@@ -20,6 +89,12 @@ struct OdeCallbacks {
   static int roots(realtype t, N_Vector y, realtype* g, void* data) {
     auto* self = static_cast<OdeSolver*>(data);
     return self->roots_(t, N_VGetArrayPointer(y), g, self->user_);
+  }
+  static int weights(N_Vector y, N_Vector w, void* data) {
+    auto* self = static_cast<OdeSolver*>(data);
+    realtype t = 0.0;  // CVODE forms the weights at its current time, tn
+    if (CVodeGetCurrentTime(self->mem_, &t) != CV_SUCCESS) return -1;
+    return self->weights_(t, N_VGetArrayPointer(y), N_VGetArrayPointer(w), self->user_);
   }
   // Keep CVODE's messages instead of printing them: the caller reports through Status.
   static void error(int, const char* module, const char* function, char* msg, void* data) {
@@ -42,7 +117,10 @@ OdeSolver::OdeSolver(int n, OdeRhs rhs, void* user, const OdeOptions& options, i
   ctx_ = ctx;
   N_Vector y = N_VNew_Serial(n, ctx);
   y_ = y;
-  N_VConst(0.0, y);
+  if (y != nullptr) {
+    SerialKernels::install(y);  // CVODE's own vectors are clones of y and share its kernels
+    N_VConst(0.0, y);
+  }
   const bool adams = options.method == OdeOptions::Method::kAdams;
   void* mem = CVodeCreate(adams ? CV_ADAMS : CV_BDF, ctx);
   mem_ = mem;
@@ -71,6 +149,7 @@ OdeSolver::OdeSolver(int n, OdeRhs rhs, void* user, const OdeOptions& options, i
     ls_ = ls;
     check(CVodeSetLinearSolver(mem, ls, A), "CVodeSetLinearSolver");
   }
+  if (options.max_order > 0) check(CVodeSetMaxOrd(mem, options.max_order), "CVodeSetMaxOrd");
   if (n_roots > 0) check(CVodeRootInit(mem, n_roots, &OdeCallbacks::roots), "CVodeRootInit");
 }
 
@@ -101,6 +180,12 @@ Status OdeSolver::reset(double t0, const double* x0) noexcept {
 
 Status OdeSolver::set_initial_step(double h) noexcept {
   return CVodeSetInitStep(mem_, h) == CV_SUCCESS ? Status::kOk : Status::kSolverFailure;
+}
+
+Status OdeSolver::set_error_weights(OdeWeights weights) noexcept {
+  if (weights == nullptr) return Status::kSolverFailure;
+  weights_ = weights;
+  return CVodeWFtolerances(mem_, &OdeCallbacks::weights) == CV_SUCCESS ? Status::kOk : Status::kSolverFailure;
 }
 
 double OdeSolver::last_step() const noexcept {

@@ -30,6 +30,9 @@ void SimulationOptions::validate() const {
 
 namespace {
 constexpr int kStateSize = 10;
+// The hold makes a CVODE step per interval anyway: beyond order 5 Adams only adds work (measured
+// in bench/RESULTS.md).
+constexpr int kMaxOrder = 5;
 // swing foot, hip, stance knee, swing knee, torso top, theta backward, stance normal force
 constexpr int kRoots = 7;
 const char* const kFallRoot[kRoots] = {"", "hip below the ground", "stance knee below the ground",
@@ -38,22 +41,33 @@ const char* const kFallRoot[kRoots] = {"", "hip below the ground", "stance knee 
                                        "stance foot would need to pull on the ground"};
 }  // namespace
 
+// The zero-order hold and CVODE. At a control instant t_k the torque jumps, so the acceleration
+// jumps by D1 = f(x_k, u_k) - f(x_k, u_{k-1}) and its rate by D2 = J(u_k) f(x_k, u_k) -
+// J(u_{k-1}) f(x_k, u_{k-1}) (J = df/dx). Restarting CVODE there throws its history away: Adams
+// starts again at order 1 with tiny steps, about six steps per 1 ms interval. Instead CVODE
+// integrates y = x - offset(t), where each instant adds (t - t_k) D1 + (t - t_k)^2 / 2 D2 to the
+// offset: y' = f(y + offset, u) - offset' is then continuous with a continuous first derivative
+// across t_k, and CVODE goes on at its order with its step size, about one step per interval. The
+// physics is unchanged (x = y + offset exactly, u held), only what the integrator sees is
+// smoother. Error weights and root functions are those of x; the offset is dropped at every
+// restart (start, impact, disturbance) and before its size would cost digits of x.
 struct SimulatorCallbacks {
-  static int rhs(double, const double* x, double* dx, void* user) noexcept {
+  static int rhs(double t, const double* y, double* dx, void* user) noexcept {
     auto* s = static_cast<Simulator*>(user);
-    const Eigen::Map<const Vec5> q(x), dq(x + 5);
+    const Vec10 x = Eigen::Map<const Vec10>(y) + s->offset_.value(t);
+    const Eigen::Map<const Vec5> q(x.data()), dq(x.data() + 5);
     Vec4 u = s->u_;
     if (s->opt_.control_period == 0.0 && s->controller_.compute(q, dq, u) != Status::kOk) return -1;
-    Eigen::Map<Vec5> velocity(dx), acceleration(dx + 5);
-    Vec5 ddq;
-    if (s->plant_.forward_dynamics(q, dq, u + s->disturbance_, ddq) != Status::kOk) return -1;
-    velocity = dq;
-    acceleration = ddq;
+    Vec10 f;
+    if (!s->plant_rate(x, u, f)) return -1;
+    Eigen::Map<Vec10> out(dx);
+    out = f - s->offset_.rate(t);
     return 0;
   }
-  static int roots(double, const double* x, double* g, void* user) noexcept {
+  static int roots(double t, const double* y, double* g, void* user) noexcept {
     auto* s = static_cast<Simulator*>(user);
-    const Eigen::Map<const Vec5> q(x);
+    const Vec10 x = Eigen::Map<const Vec10>(y) + s->offset_.value(t);
+    const Eigen::Map<const Vec5> q(x.data());
     const Points p = s->plant_.points(q);
     g[0] = p.swing_foot.y();
     g[1] = p.hip.y();
@@ -65,13 +79,21 @@ struct SimulatorCallbacks {
     if (s->opt_.unilateral_contact) {
       // Normal force of the stance foot between control instants (its jumps at the instants, when
       // the torque changes, are checked by check_contact).
-      const Eigen::Map<const Vec5> dq(x + 5);
+      const Eigen::Map<const Vec5> dq(x.data() + 5);
       Vec4 u = s->u_;
       if (s->opt_.control_period == 0.0 && s->controller_.compute(q, dq, u) != Status::kOk) return -1;
-      Vec5 ddq;
-      if (s->plant_.forward_dynamics(q, dq, u + s->disturbance_, ddq) != Status::kOk) return -1;
-      g[6] = s->plant_.stance_force(q, dq, ddq).y();
+      Vec10 f;
+      if (!s->plant_rate(x, u, f)) return -1;
+      g[6] = s->plant_.stance_force(q, dq, f.tail<5>()).y();
     }
+    return 0;
+  }
+  static int weights(double t, const double* y, double* w, void* user) noexcept {
+    auto* s = static_cast<Simulator*>(user);
+    const Vec10 x = Eigen::Map<const Vec10>(y) + s->offset_.value(t);
+    if (!x.allFinite()) return -1;
+    Eigen::Map<Vec10> out(w);
+    out = (s->opt_.rtol * x.cwiseAbs().array() + s->opt_.atol).inverse().matrix();
     return 0;
   }
 };
@@ -81,12 +103,13 @@ Simulator::Simulator(const Model& plant, Controller& controller, const Simulatio
       controller_(controller),
       opt_((options.validate(), options)),
       solver_(kStateSize, &SimulatorCallbacks::rhs, this,
-              OdeOptions{OdeOptions::Method::kAdams, options.rtol, options.atol, 200000, 0.0}, kRoots,
+              OdeOptions{OdeOptions::Method::kAdams, options.rtol, options.atol, 200000, 0.0, kMaxOrder}, kRoots,
               &SimulatorCallbacks::roots),
       nominal_period_(controller.gait().period > 0 ? controller.gait().period : 1.0),
       theta_plus_(controller.gait().theta_plus) {
   const int falling[kRoots] = {-1, -1, -1, -1, -1, -1, -1};
   solver_.set_root_direction(falling);
+  solver_.set_error_weights(&SimulatorCallbacks::weights);
   steps_.reserve(options.steps);
 }
 
@@ -130,7 +153,6 @@ bool Simulator::sample_control() noexcept {
     end(Outcome::kSolverFailure, std::string("controller failed: ") + to_string(s));
     return false;
   }
-  need_reset_ = true;  // the right-hand side changed
   return true;
 }
 
@@ -145,12 +167,14 @@ void Simulator::record() noexcept {
   traj_.hip_x.push_back(foot_x_ + plant_.hip(q_).x());
 }
 
-bool Simulator::check_contact() noexcept {
+bool Simulator::plant_rate(const Vec10& x, const Vec4& u, Vec10& dx) noexcept {
   Vec5 ddq;
-  if (plant_.forward_dynamics(q_, dq_, u_ + disturbance_, ddq) != Status::kOk) {
-    end(Outcome::kSolverFailure, "plant mass matrix not positive definite");
-    return false;
-  }
+  if (plant_.forward_dynamics(x.head<5>(), x.tail<5>(), u + disturbance_, ddq) != Status::kOk) return false;
+  dx << x.tail<5>(), ddq;
+  return true;
+}
+
+bool Simulator::check_contact(const Vec5& ddq) noexcept {
   const Vec2 F = plant_.stance_force(q_, dq_, ddq);
   char buf[160];
   if (opt_.unilateral_contact && F.y() < 0) {
@@ -169,6 +193,43 @@ bool Simulator::check_contact() noexcept {
     end(Outcome::kFell, buf);
     return false;
   }
+  return true;
+}
+
+bool Simulator::absorb_torque_jump(const Vec4& u_before) noexcept {
+  Vec10 x;
+  x << q_, dq_;
+  Vec10 f_after, f_before;
+  if (!plant_rate(x, u_, f_after) || !plant_rate(x, u_before, f_before)) {
+    end(Outcome::kSolverFailure, "plant mass matrix not positive definite");
+    return false;
+  }
+  if (!check_contact(f_after.tail<5>())) return false;
+  // x = y + offset loses eps |offset| of x: restart before that reaches 1 % of atol.
+  if (std::numeric_limits<double>::epsilon() * offset_.value(t_).cwiseAbs().maxCoeff() > 1e-2 * opt_.atol) {
+    need_reset_ = true;
+    return true;
+  }
+  // J f by forward differences, step sqrt(eps) relative to the state.
+  auto jacobian_times_rate = [&](const Vec4& u, const Vec10& f, Vec10& jf) {
+    const double norm = f.norm();
+    if (norm == 0.0) return (jf.setZero(), true);
+    const double h = 1.5e-8 * (1.0 + x.norm()) / norm;
+    Vec10 f_h;
+    if (!plant_rate(x + h * f, u, f_h)) return false;
+    jf = (f_h - f) / h;
+    return true;
+  };
+  Vec10 jf_after, jf_before;
+  if (!jacobian_times_rate(u_, f_after, jf_after) || !jacobian_times_rate(u_before, f_before, jf_before)) {
+    end(Outcome::kSolverFailure, "plant mass matrix not positive definite");
+    return false;
+  }
+  const Vec10 d1 = f_after - f_before, d2 = jf_after - jf_before;
+  const double s = t_ - offset_.t0;  // offset += (t - t_k) d1 + (t - t_k)^2 / 2 d2
+  offset_.c0 += s * (0.5 * s * d2 - d1);
+  offset_.c1 += d1 - s * d2;
+  offset_.c2 += 0.5 * d2;
   return true;
 }
 
@@ -239,6 +300,7 @@ void Simulator::apply_impact() noexcept {
   rec.q_plus = q_;
   rec.dq_plus = dq_;
   t_step_start_ = t_;
+  need_reset_ = true;  // the state jumped
   if (!sample_control()) return;
   rec.lyapunov_after = controller_.lyapunov();
   steps_.push_back(rec);
@@ -257,12 +319,19 @@ Outcome Simulator::advance_to(double t_target) noexcept {
     const bool at_check = t_stop <= t_target;
     if (!at_check) t_stop = t_target;
     Eigen::Map<Vec5> xq(x), xdq(x + 5);
-    xq = q_;
-    xdq = dq_;
     if (need_reset_) {
-      // The torque or the state just jumped (control instant, impact, new disturbance): a jump of
-      // the contact force is no crossing the root function could see, so check it here.
-      if (!check_contact()) break;
+      // The torque or the state just jumped (start, impact, new disturbance): a jump of the
+      // contact force is no crossing the root function could see, so check it here.
+      Vec10 f;
+      if (!plant_rate((Vec10() << q_, dq_).finished(), u_, f)) {
+        end(Outcome::kSolverFailure, "plant mass matrix not positive definite");
+        break;
+      }
+      if (!check_contact(f.tail<5>())) break;
+      offset_ = HoldOffset{};
+      offset_.t0 = t_;
+      xq = q_;
+      xdq = dq_;
       // A small first step instead of CVODE's estimate, which costs extra RHS evaluations at
       // every restart; the step-size controller grows it within the first steps.
       solver_.set_initial_step(1e-3 * (zoh ? opt_.control_period : opt_.output_period));
@@ -274,8 +343,9 @@ Outcome Simulator::advance_to(double t_target) noexcept {
     }
     const OdeSolver::Result r = solver_.advance(t_stop, x);
     t_ = r.t;
-    q_ = xq;
-    dq_ = xdq;
+    const Vec10 state = Eigen::Map<const Vec10>(x) + offset_.value(t_);
+    q_ = state.head<5>();
+    dq_ = state.tail<5>();
     if (r.status != Status::kOk) {
       solver_flag_ = r.flag;
       end(Outcome::kSolverFailure, std::string("CVODE failed (flag ") + std::to_string(r.flag) + "): " + solver_.last_message());
@@ -289,13 +359,20 @@ Outcome Simulator::advance_to(double t_target) noexcept {
     ++sample_index_;
     if (zoh) {
       t_next_sample_ = static_cast<double>(sample_index_ + 1) * opt_.control_period;
+      const Vec4 u_before = u_;
       if (!sample_control()) break;
+      record();
+      if (opt_.restart_at_samples) {
+        need_reset_ = true;
+      } else if (!absorb_torque_jump(u_before)) {
+        break;
+      }
     } else {
       t_next_output_ = static_cast<double>(sample_index_ + 1) * opt_.output_period;
       Vec4 u;
       if (controller_.compute(q_, dq_, u) == Status::kOk) u_ = u;
+      record();
     }
-    record();
   }
   return outcome_;
 }

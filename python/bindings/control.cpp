@@ -108,6 +108,9 @@ void bind_control(py::module_& m) {
       .def_readwrite("enforce_friction", &SimulationOptions::enforce_friction)
       .def_readwrite("friction", &SimulationOptions::friction)
       .def_readwrite("record", &SimulationOptions::record)
+      .def_readwrite("restart_at_samples", &SimulationOptions::restart_at_samples,
+                     "True: restart CVODE at every control instant; False (default): keep its history "
+                     "and absorb the torque jump in a state offset (docs/simulation.md).")
       .def("validate", &SimulationOptions::validate);
 
   py::class_<StepRecord>(m, "StepRecord")

@@ -120,12 +120,13 @@ class SimulationResult:
 def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model] = None, steps: int = 20,
              control_period: float = 1e-3, rtol: float = 1e-8, atol: float = 1e-8,
              enforce_friction: bool = False, friction: float = 0.6, unilateral_contact: bool = True,
-             record: bool = True) -> SimulationResult:
+             record: bool = True, restart_at_samples: bool = False) -> SimulationResult:
     """Simulates the closed loop for `steps` steps. The plant defaults to the gait's own robot
     (nominal); the controller keeps its own model. (q0, dq0) default to the off-orbit initial
     condition of the case studies. control_period = 0 means continuous control. With
     unilateral_contact=False a stance foot that would have to pull on the ground is not a fall
-    (the paper's simulations do not check it)."""
+    (the paper's simulations do not check it). restart_at_samples=True restarts CVODE at every
+    control instant instead of carrying its history across (slower; docs/simulation.md)."""
     gait = controller.gait
     plant = plant or Model(gait.parameters)
     if q0 is None or dq0 is None:
@@ -136,6 +137,7 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
     opt.steps, opt.control_period, opt.rtol, opt.atol = steps, control_period, rtol, atol
     opt.enforce_friction, opt.friction, opt.record = enforce_friction, friction, record
     opt.unilateral_contact = unilateral_contact
+    opt.restart_at_samples = restart_at_samples
     sim = Simulator(plant, controller, opt)
     sim.reset(q0, dq0)
     started = time.perf_counter()
@@ -155,4 +157,5 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
         rhs_evaluations=sim.rhs_evaluations, wall_time=wall,
         settings={"steps": steps, "control_period": control_period, "rtol": rtol, "atol": atol,
                   "enforce_friction": enforce_friction, "friction": friction, "unilateral_contact": unilateral_contact,
+                  "restart_at_samples": restart_at_samples,
                   "q0": np.asarray(q0, float).tolist(), "dq0": np.asarray(dq0, float).tolist()})

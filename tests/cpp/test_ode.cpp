@@ -1,9 +1,16 @@
 // The CVODE wrapper on the passive robot (u = 0, stance foot pinned, no ground): energy is
-// conserved with both methods, and root finding stops at a falling hip-height crossing.
+// conserved with both methods, root finding stops at a falling hip-height crossing, the
+// caller's error weights are the ones CVODE uses, and the wrapper's vector kernels compute what
+// SUNDIALS' own do.
 #include <gtest/gtest.h>
+
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "test_util.hpp"
 
@@ -106,6 +113,85 @@ TEST(OdeSolver, StopsAtAFallingHipHeightRoot) {
   ASSERT_EQ(plain.reset(0.0, y.data()), Status::kOk);
   ASSERT_EQ(plain.advance(r.t, y.data()).status, Status::kOk);
   EXPECT_LT((y - x).norm(), 1e-7 * y.norm());
+}
+
+// 1 / (rtol |x| + atol) as CVODE forms it from scalar tolerances, times a factor.
+constexpr double kWeightRtol = 1e-9;
+double weight_factor = 1.0;
+int tolerance_weights(double, const double* x, double* w, void*) noexcept {
+  for (int i = 0; i < 10; ++i) w[i] = weight_factor / (kWeightRtol * std::abs(x[i]) + kWeightRtol);
+  return 0;
+}
+
+// One second of the passive motion; returns the CVODE steps taken.
+long run_passive(OdeSolver& solver, Eigen::Matrix<double, 10, 1>& x) {
+  x = initial_state();
+  EXPECT_EQ(solver.reset(0.0, x.data()), Status::kOk);
+  EXPECT_EQ(solver.advance(1.0, x.data()).status, Status::kOk) << solver.last_message();
+  return solver.steps();
+}
+
+TEST(OdeSolver, UsesTheCallersErrorWeights) {
+  Passive user;
+  OdeOptions options;
+  options.rtol = options.atol = kWeightRtol;
+  OdeSolver by_tolerances(10, &passive_rhs, &user, options), by_weights(10, &passive_rhs, &user, options);
+  ASSERT_EQ(by_weights.set_error_weights(&tolerance_weights), Status::kOk);
+  Eigen::Matrix<double, 10, 1> a, b;
+  weight_factor = 1.0;
+  const long steps_a = run_passive(by_tolerances, a), steps_b = run_passive(by_weights, b);
+  EXPECT_EQ(steps_a, steps_b);
+  EXPECT_EQ(0, std::memcmp(a.data(), b.data(), sizeof(double) * 10)) << "same weights, same bits";
+  // Weights 100 times smaller accept 100 times larger errors: fewer steps, a different result.
+  weight_factor = 0.01;
+  OdeSolver loose(10, &passive_rhs, &user, options);
+  ASSERT_EQ(loose.set_error_weights(&tolerance_weights), Status::kOk);
+  Eigen::Matrix<double, 10, 1> c;
+  EXPECT_LT(run_passive(loose, c), steps_a * 3 / 4);
+  EXPECT_GT((c - a).norm(), 1e-8 * a.norm());
+  weight_factor = 1.0;
+  EXPECT_EQ(by_weights.set_error_weights(nullptr), Status::kSolverFailure);
+}
+
+int sundials_rhs(realtype t, N_Vector y, N_Vector ydot, void* user) {
+  return passive_rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot), user);
+}
+
+TEST(OdeSolver, VectorKernelsComputeWhatSundialsOwnDo) {
+  // The same Adams set-up straight on CVODE with SUNDIALS' serial vector.
+  Passive user;
+  SUNContext ctx = nullptr;
+  ASSERT_EQ(SUNContext_Create(nullptr, &ctx), 0);
+  Eigen::Matrix<double, 10, 1> x0 = initial_state();
+  N_Vector y = N_VNew_Serial(10, ctx);
+  std::memcpy(N_VGetArrayPointer(y), x0.data(), sizeof(double) * 10);
+  void* mem = CVodeCreate(CV_ADAMS, ctx);
+  SUNNonlinearSolver nls = SUNNonlinSol_FixedPoint(y, 0, ctx);
+  ASSERT_EQ(CVodeInit(mem, &sundials_rhs, 0.0, y), CV_SUCCESS);
+  ASSERT_EQ(CVodeSetUserData(mem, &user), CV_SUCCESS);
+  ASSERT_EQ(CVodeSStolerances(mem, kWeightRtol, kWeightRtol), CV_SUCCESS);
+  ASSERT_EQ(CVodeSetNonlinearSolver(mem, nls), CV_SUCCESS);
+  ASSERT_EQ(CVodeSetMaxNumSteps(mem, 100000), CV_SUCCESS);
+  ASSERT_EQ(CVodeSetStopTime(mem, 1.0), CV_SUCCESS);  // as OdeSolver::advance
+  realtype t = 0;
+  ASSERT_EQ(CVode(mem, 1.0, y, &t, CV_NORMAL), CV_SUCCESS);
+  long sundials_steps = 0;
+  CVodeGetNumSteps(mem, &sundials_steps);
+  const Eigen::Matrix<double, 10, 1> reference = Eigen::Map<const Eigen::Matrix<double, 10, 1>>(N_VGetArrayPointer(y));
+  CVodeFree(&mem);
+  SUNNonlinSolFree(nls);
+  N_VDestroy(y);
+  SUNContext_Free(&ctx);
+
+  OdeOptions options;
+  options.rtol = options.atol = kWeightRtol;
+  OdeSolver solver(10, &passive_rhs, &user, options);
+  Eigen::Matrix<double, 10, 1> x;
+  EXPECT_EQ(run_passive(solver, x), sundials_steps);
+  // Same steps and the same result up to round-off: the fused kernels sum in another order, and
+  // over this fast motion that shows as 3e-13 relative. A kernel computing anything else would
+  // change the step sequence or leave errors of the order of the tolerance (1e-9) or larger.
+  EXPECT_LT((x - reference).norm(), 1e-11 * reference.norm());
 }
 
 TEST(OdeSolver, RejectsInvalidSetUp) {

@@ -83,25 +83,29 @@ TEST(Simulator, DefaultOptionsAreTheOneMillisecondHold) {
 }
 
 TEST(Simulator, EnergyBalanceOverEachHoldInterval) {
-  // With u held on [t_k, t_k+1): E(t_k+1) - E(t_k) = u_k . (q_a(t_k+1) - q_a(t_k)).
-  const SimulationOptions opt;
-  const SimRun r = simulate(ida(), opt);
-  ASSERT_EQ(r.sim->outcome(), Outcome::kCompleted) << r.sim->reason();
-  const Trajectory& tr = r.tr();
-  double worst = 0, worst_shifted = 0;
-  int intervals = 0;
-  for (size_t i = 0; i + 1 < tr.t.size(); ++i) {
-    if (tr.step[i + 1] != tr.step[i]) continue;  // across an impact
-    const double dE = model().energy(tr.q[i + 1], tr.dq[i + 1]) - model().energy(tr.q[i], tr.dq[i]);
-    const Vec4 dqa = tr.q[i + 1].head<4>() - tr.q[i].head<4>();
-    const double scale = opt.rtol * (1.0 + std::abs(dE));
-    worst = std::max(worst, std::abs(dE - tr.u[i].dot(dqa)) / scale);
-    worst_shifted = std::max(worst_shifted, std::abs(dE - tr.u[i + 1].dot(dqa)) / scale);
-    ++intervals;
+  // With u held on [t_k, t_k+1): E(t_k+1) - E(t_k) = u_k . (q_a(t_k+1) - q_a(t_k)), whether
+  // CVODE carries its history across the instants (default) or restarts at each.
+  for (bool restart : {false, true}) {
+    SimulationOptions opt;
+    opt.restart_at_samples = restart;
+    const SimRun r = simulate(ida(), opt);
+    ASSERT_EQ(r.sim->outcome(), Outcome::kCompleted) << r.sim->reason();
+    const Trajectory& tr = r.tr();
+    double worst = 0, worst_shifted = 0;
+    int intervals = 0;
+    for (size_t i = 0; i + 1 < tr.t.size(); ++i) {
+      if (tr.step[i + 1] != tr.step[i]) continue;  // across an impact
+      const double dE = model().energy(tr.q[i + 1], tr.dq[i + 1]) - model().energy(tr.q[i], tr.dq[i]);
+      const Vec4 dqa = tr.q[i + 1].head<4>() - tr.q[i].head<4>();
+      const double scale = opt.rtol * (1.0 + std::abs(dE));
+      worst = std::max(worst, std::abs(dE - tr.u[i].dot(dqa)) / scale);
+      worst_shifted = std::max(worst_shifted, std::abs(dE - tr.u[i + 1].dot(dqa)) / scale);
+      ++intervals;
+    }
+    EXPECT_GT(intervals, 9000);
+    EXPECT_LT(worst, 1e4) << "energy balance residual in units of rtol (1 + |dE|), restart " << restart;
+    EXPECT_GT(worst_shifted, 1e5) << "the check cannot tell the held torque from the next one";
   }
-  EXPECT_GT(intervals, 9000);
-  EXPECT_LT(worst, 1e4) << "energy balance residual in units of rtol (1 + |dE|)";
-  EXPECT_GT(worst_shifted, 1e5) << "the check cannot tell the held torque from the next one";
 }
 
 TEST(Simulator, RecordHasEveryControlInstantAndBothSidesOfImpacts) {
@@ -267,6 +271,50 @@ TEST(Simulator, BitwiseDeterministic) {
   a.sim->run();
   ASSERT_EQ(a.tr().t.size(), y.t.size());
   for (size_t i = 0; i < y.t.size(); ++i) ASSERT_TRUE(a.tr().q[i] == y.q[i] && a.tr().t[i] == y.t[i]) << i;
+}
+
+// Largest difference of the impact times (s) and pre-impact states between two runs.
+double impact_difference(const Simulator& a, const Simulator& b) {
+  EXPECT_EQ(a.steps_completed(), b.steps_completed());
+  double worst = 0;
+  for (int k = 0; k < std::min(a.steps_completed(), b.steps_completed()); ++k) {
+    const StepRecord &x = a.steps()[k], &y = b.steps()[k];
+    worst = std::max({worst, std::abs(x.t_impact - y.t_impact), (x.q_minus - y.q_minus).cwiseAbs().maxCoeff(),
+                      (x.dq_minus - y.dq_minus).cwiseAbs().maxCoeff()});
+  }
+  return worst;
+}
+
+// Across a control instant CVODE keeps its history and integrates the state minus an offset
+// that absorbs the torque jump (simulator.cpp); restarting it at every instant is the plain
+// set-up. Both integrate the same hybrid system: against a restarted run at rtol 1e-13, carrying
+// the history is at least as accurate as restarting, at each tolerance, with about one CVODE
+// step per interval instead of six.
+TEST(Simulator, CarryingTheHistoryAcrossInstantsAgreesWithRestarting) {
+  SimulationOptions opt;
+  opt.steps = 5;
+  opt.record = false;
+  opt.restart_at_samples = true;
+  opt.rtol = opt.atol = 1e-13;
+  const SimRun reference = simulate(ida(), opt);
+  ASSERT_EQ(reference.sim->outcome(), Outcome::kCompleted) << reference.sim->reason();
+  for (double tol : {1e-8, 1e-10}) {
+    opt.rtol = opt.atol = tol;
+    opt.restart_at_samples = true;
+    const SimRun restarted = simulate(ida(), opt);
+    opt.restart_at_samples = false;
+    const SimRun carried = simulate(ida(), opt);
+    ASSERT_EQ(carried.sim->outcome(), Outcome::kCompleted) << carried.sim->reason();
+    const double e_restarted = impact_difference(*restarted.sim, *reference.sim);
+    const double e_carried = impact_difference(*carried.sim, *reference.sim);
+    const double intervals = carried.sim->time() / opt.control_period;
+    // Measured: 5.7e-6 and 8.2e-8 at 1e-8, 1.1e-7 and 3.7e-9 at 1e-10; 6.2 and 1.03 steps per
+    // interval at 1e-8, 9.1 and 1.43 at 1e-10.
+    EXPECT_LT(e_carried, 100 * tol) << "tol " << tol;
+    EXPECT_LT(e_carried, 0.1 * e_restarted) << "tol " << tol;
+    EXPECT_LT(carried.sim->solver_steps() / intervals, tol < 1e-9 ? 2.0 : 1.5) << "tol " << tol;
+    EXPECT_GT(restarted.sim->solver_steps() / intervals, 5.0) << "tol " << tol;
+  }
 }
 
 TEST(Simulator, StopsAfterTheRequestedStepsWithCompleted) {

@@ -603,6 +603,21 @@ def test_advance_to_stops_and_continues(model, gait, start):
     assert sim.steps_completed == 2
 
 
+def test_restart_at_samples_integrates_the_same_walk(model, gait, start):
+    # Both ways of crossing the control instants (docs/simulation.md) give the same two steps to
+    # integration accuracy; the default carries CVODE's history: about one step per 1 ms interval.
+    carried = bp.simulate(bp.IdaPbc(model, gait), *start, steps=2)
+    restarted = bp.simulate(bp.IdaPbc(model, gait), *start, steps=2, restart_at_samples=True)
+    assert carried.settings["restart_at_samples"] is False and restarted.settings["restart_at_samples"] is True
+    assert carried.status == restarted.status == "completed"
+    assert len(carried.t) == len(restarted.t)
+    np.testing.assert_allclose(carried.q, restarted.q, rtol=0, atol=1e-5)
+    for a, b in zip(carried.steps, restarted.steps):
+        assert a["t_impact"] == pytest.approx(b["t_impact"], abs=1e-5)
+    intervals = carried.t[-1] / 1e-3
+    assert carried.solver_steps < 1.5 * intervals < restarted.solver_steps / 3
+
+
 def test_saved_files_hold_design_keys(tmp_path, model, gait, start):
     r = bp.simulate(bp.IdaPbc(model, gait), *start, steps=2)
     out = r.save(tmp_path / "run")

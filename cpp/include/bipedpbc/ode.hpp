@@ -12,6 +12,10 @@ namespace bipedpbc {
 using OdeRhs = int (*)(double t, const double* x, double* dx, void* user) noexcept;
 /// g(t, x, out, user): write the root functions out[0..n_roots-1]. Same return convention.
 using OdeRoots = int (*)(double t, const double* x, double* out, void* user) noexcept;
+/// w(t, x, weights, user): CVODE's error weights for the state x at the current time t (a step is
+/// accepted when the weighted RMS norm of its error estimate is below 1). Return 0, or non-zero if
+/// the weights cannot be formed.
+using OdeWeights = int (*)(double t, const double* x, double* weights, void* user) noexcept;
 
 struct OdeOptions {
   enum class Method { kAdams, kBdf };
@@ -20,6 +24,7 @@ struct OdeOptions {
   double atol = 1e-10;
   long max_steps = 100000;         ///< internal steps per advance() call
   double max_step = 0.0;           ///< 0: no limit
+  int max_order = 0;               ///< 0: CVODE's default (12 for Adams, 5 for BDF)
 };
 
 class OdeSolver {
@@ -38,6 +43,9 @@ class OdeSolver {
   Status set_initial_step(double h) noexcept;
   /// The step size CVODE used last (0 before the first step).
   double last_step() const noexcept;
+  /// Replaces the weights 1 / (rtol |x_i| + atol) of the tolerances by the caller's (for a
+  /// state that is an offset of the physical one).
+  Status set_error_weights(OdeWeights weights) noexcept;
   /// Root directions: +1 only rising, -1 only falling, 0 both (default).
   Status set_root_direction(const int* directions) noexcept;
 
@@ -65,6 +73,7 @@ class OdeSolver {
   int n_roots_;
   OdeRhs rhs_;
   OdeRoots roots_;
+  OdeWeights weights_ = nullptr;
   void* user_;
   void* ctx_ = nullptr;   // SUNContext
   void* mem_ = nullptr;   // CVODE memory

@@ -11,6 +11,7 @@ inline constexpr int kActuated = 4;   // n - 1: actuated joints q_a = (q1..q4)
 using Vec2 = Eigen::Matrix<double, 2, 1>;
 using Vec4 = Eigen::Matrix<double, 4, 1>;
 using Vec5 = Eigen::Matrix<double, 5, 1>;
+using Vec10 = Eigen::Matrix<double, 10, 1>;  // a state x = (q, dq)
 using Mat4 = Eigen::Matrix<double, 4, 4>;
 using Mat5 = Eigen::Matrix<double, 5, 5>;
 using Mat25 = Eigen::Matrix<double, 2, 5>;

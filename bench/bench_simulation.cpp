@@ -1,0 +1,196 @@
+// The closed loop in C++: one control step of each controller (ns per call) and the 20-step
+// walk of case study I (IDA-PBC, nominal RABBIT, the shipped gait, the off-orbit start of
+// python/bipedpbc/simulation.py, 1 ms hold, record off), wall time per run.
+//
+// Method: controllers as in bench_model (a ring of 64 states, here taken along a simulated walk,
+// the median over batches of about 2 ms). Simulations: the same Simulator is reset and run
+// --runs times; median and min of the wall time, with CVODE's steps and right-hand-side
+// evaluations per 1 ms hold interval, for the default set-up (CVODE keeps its history across the
+// control instants), for restart_at_samples (CVodeReInit at every instant), and for continuous
+// control.
+//
+//   bench_simulation [--json PATH] [--runs N] [--gait FILE]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "bench_util.hpp"
+#include "bipedpbc/bipedpbc.hpp"
+
+#ifndef BIPEDPBC_BENCH_GAIT
+#define BIPEDPBC_BENCH_GAIT "python/bipedpbc/data/rabbit_T0.5_S0.4.json"
+#endif
+
+namespace {
+
+using namespace bipedpbc;
+using bench::Clock;
+using bench::g_sink;
+using bench::load_average;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// ns per call of a controller over a ring of states; median of 51 batches of ~2 ms.
+double controller_ns(Controller& c, const std::vector<Vec5>& q, const std::vector<Vec5>& dq) {
+  const size_t n = q.size();
+  auto batch = [&](long reps) {
+    Vec4 u;
+    double acc = 0;
+    const auto t0 = Clock::now();
+    for (long i = 0; i < reps; ++i) {
+      c.compute(q[i % n], dq[i % n], u);
+      acc += u[i & 3];
+    }
+    const double s = seconds_since(t0);
+    g_sink = g_sink + acc;
+    return s;
+  };
+  long reps = 64;
+  while (batch(reps) < 2e-3) reps *= 2;
+  std::vector<double> ns;
+  for (int b = 0; b < 51; ++b) ns.push_back(batch(reps) * 1e9 / static_cast<double>(reps));
+  return median(ns);
+}
+
+struct SimResult {
+  std::string name;
+  double median_ms = 0, min_ms = 0;
+  double steps_per_interval = 0, rhs_per_interval = 0;
+  double simulated_s = 0;
+  std::string outcome;
+};
+
+SimResult time_simulation(const char* name, const Model& plant, Controller& c, SimulationOptions opt,
+                          const Vec5& q0, const Vec5& dq0, int runs) {
+  opt.record = false;
+  Simulator sim(plant, c, opt);
+  std::vector<double> ms;
+  long steps = 0, rhs = 0;
+  for (int r = 0; r < runs; ++r) {
+    const long steps0 = sim.solver_steps(), rhs0 = sim.rhs_evaluations();
+    sim.reset(q0, dq0);
+    const auto t0 = Clock::now();
+    sim.run();
+    ms.push_back(seconds_since(t0) * 1e3);
+    steps = sim.solver_steps() - steps0;
+    rhs = sim.rhs_evaluations() - rhs0;
+  }
+  SimResult s;
+  s.name = name;
+  s.median_ms = median(ms);
+  s.min_ms = *std::min_element(ms.begin(), ms.end());
+  s.simulated_s = sim.time();
+  const double intervals = sim.time() / 1e-3;
+  s.steps_per_interval = static_cast<double>(steps) / intervals;
+  s.rhs_per_interval = static_cast<double>(rhs) / intervals;
+  s.outcome = sim.reason();
+  return s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string json, gait_file = BIPEDPBC_BENCH_GAIT;
+  int runs = 15;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--json" && i + 1 < argc) json = argv[++i];
+    else if (a == "--runs" && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--gait" && i + 1 < argc) gait_file = argv[++i];
+    else {
+      std::fprintf(stderr, "usage: %s [--json PATH] [--runs N] [--gait FILE]\n", argv[0]);
+      return 2;
+    }
+  }
+  Gait gait;
+  try {
+    gait = Gait::load(gait_file);
+  } catch (const Error& e) {
+    std::fprintf(stderr, "bench_simulation: %s\n", e.what());
+    return 1;
+  }
+  const Model model(gait.parameters);
+  const ZeroDynamics zd(model, gait);
+  const GaitSample s = zd.sample_at(gait.theta_plus);
+  Vec5 q0 = s.q;
+  q0.head<4>() += (Vec4() << 0.02, -0.02, 0.03, 0.05).finished();  // simulation.py: Q_OFFSET
+  const Vec5 dq0 = 0.9 * s.dq;                                        // VELOCITY_SCALE
+
+  const double load = load_average();
+  const unsigned cpus = std::thread::hardware_concurrency();
+  std::printf("bench_simulation: build %s, %s; load average %.2f on %u CPUs\n", BIPEDPBC_BENCH_BUILD_TYPE,
+              BIPEDPBC_BENCH_CXX, load, cpus);
+#ifndef NDEBUG
+  std::printf("WARNING: assertions enabled (not a Release build); numbers are not meaningful\n");
+#endif
+  if (load > 0.5 * cpus) std::printf("WARNING: the machine is busy; check that median and min agree\n");
+
+  IdaPbc ida(model, gait);
+  const Mat4 I = Mat4::Identity();
+  const PdGains g = pbc_gains(gait);
+  PassivityHzd pbc(model, gait, g.Kp, g.Kd);
+  IoLinearization iol(model, gait, kPbcOmega * kPbcOmega * I, 2 * kPbcOmega * I);
+
+  // States along the first step of the walk, for the controller ring.
+  std::vector<Vec5> ring_q, ring_dq;
+  {
+    SimulationOptions opt;
+    opt.steps = 1;
+    Simulator sim(model, ida, opt);
+    sim.reset(q0, dq0);
+    sim.run();
+    const Trajectory& tr = sim.trajectory();
+    for (size_t i = 0; i < tr.q.size(); i += std::max<size_t>(1, tr.q.size() / 64)) {
+      ring_q.push_back(tr.q[i]);
+      ring_dq.push_back(tr.dq[i]);
+    }
+  }
+  struct Row { const char* name; double ns; double target; };
+  const Row rows[] = {{"IdaPbc::compute", controller_ns(ida, ring_q, ring_dq), 2000},
+                      {"PassivityHzd::compute", controller_ns(pbc, ring_q, ring_dq), 0},
+                      {"IoLinearization::compute", controller_ns(iol, ring_q, ring_dq), 0}};
+  std::printf("\n%-28s %10s %10s\n", "controller step", "ns/call", "target");
+  for (const Row& r : rows)
+    std::printf("%-28s %10.0f %10s\n", r.name, r.ns,
+                r.target > 0 ? (std::string("<= ") + std::to_string(static_cast<int>(r.target)) +
+                                (r.ns <= r.target ? " ok" : " MISS")).c_str() : "");
+
+  SimulationOptions hold, restart, continuous;
+  restart.restart_at_samples = true;
+  continuous.control_period = 0.0;
+  const SimResult sims[] = {time_simulation("1 ms hold (default)", model, ida, hold, q0, dq0, runs),
+                            time_simulation("1 ms hold, restart_at_samples", model, ida, restart, q0, dq0, runs),
+                            time_simulation("continuous control", model, ida, continuous, q0, dq0, runs)};
+  std::printf("\n20-step walk, IdaPbc, rtol = atol = 1e-8, %d runs (target for the 1 ms hold: <= 50 ms)\n", runs);
+  std::printf("%-32s %10s %10s %12s %12s %10s\n", "set-up", "median ms", "min ms", "steps/1ms", "rhs/1ms", "sim s");
+  for (const SimResult& r : sims)
+    std::printf("%-32s %10.2f %10.2f %12.2f %12.2f %10.3f  %s\n", r.name.c_str(), r.median_ms, r.min_ms,
+                r.steps_per_interval, r.rhs_per_interval, r.simulated_s, r.outcome.c_str());
+  std::printf("1 ms hold: %s\n", sims[0].median_ms <= 50 ? "ok" : "MISS");
+
+  if (!json.empty()) {
+    std::ofstream out(json);
+    out << "{\n  \"build\": \"" << BIPEDPBC_BENCH_BUILD_TYPE << "\", \"compiler\": \"" << BIPEDPBC_BENCH_CXX
+        << "\", \"load_average\": " << load << ",\n  \"controller_ns\": {";
+    for (size_t i = 0; i < 3; ++i) out << (i ? ", " : "") << "\"" << rows[i].name << "\": " << rows[i].ns;
+    out << "},\n  \"simulation\": [";
+    for (size_t i = 0; i < 3; ++i)
+      out << (i ? "," : "") << "\n    {\"setup\": \"" << sims[i].name << "\", \"median_ms\": " << sims[i].median_ms
+          << ", \"min_ms\": " << sims[i].min_ms << ", \"steps_per_interval\": " << sims[i].steps_per_interval
+          << ", \"rhs_per_interval\": " << sims[i].rhs_per_interval << ", \"simulated_s\": " << sims[i].simulated_s
+          << "}";
+    out << "\n  ]\n}\n";
+  }
+  return 0;
+}
