@@ -391,6 +391,32 @@ Status Model::forward_dynamics(const Vec5& q, const Vec5& dq, const Vec4& u,
   return ddq.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 
+Status Model::torque_step_response(const Vec5& q, const Vec5& dq, const Vec4& du, Vec5& d_ddq,
+                                   Vec5& d_dddq) const noexcept {
+  // M ddq + h(q, dq) = B u, and with u held M dddq + (dM/dt) ddq + dh/dt = 0. In phi = A q,
+  // M = A' M_phi A + rotor and h = A' (Sd dphi^2 - g b o sin phi), so the terms of the second
+  // equation that depend on ddq (hence on u) are A' [(dM_phi/dt) ddphi + 2 Sd (dphi o ddphi)],
+  // with (dM_phi/dt)_jk = -Sd_jk (dphi_j - dphi_k).
+  const Trig t = trig(q);
+  Ldlt f;
+  if (!ldlt(mass_matrix_at(t), f)) return Status::kNotPositiveDefinite;
+  Vec5 b = Vec5::Zero();
+  b.head<4>() = du;
+  d_ddq = ldlt_solve(f, b);
+  const Vec5 dphi = angles(dq), ddphi = angles(d_ddq);
+  const Mat5 Sd = sine_weights(t);
+  Vec5 r;
+#pragma GCC unroll 5
+  for (int j = 0; j < 5; ++j) {
+    double sum = 0.0;
+#pragma GCC unroll 5
+    for (int k = 0; k < 5; ++k) sum += Sd(j, k) * ((dphi[k] - dphi[j]) * ddphi[k] + 2.0 * dphi[k] * ddphi[k]);
+    r[j] = sum;
+  }
+  d_dddq = -ldlt_solve(f, angles_transpose(r));
+  return d_ddq.allFinite() && d_dddq.allFinite() ? Status::kOk : Status::kNotFinite;
+}
+
 Vec5 Model::relabel(const Vec5& q) noexcept {
   Vec5 r;
   r << q[1], q[0], q[3], q[2], q[4];

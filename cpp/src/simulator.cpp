@@ -41,16 +41,16 @@ const char* const kFallRoot[kRoots] = {"", "hip below the ground", "stance knee 
                                        "stance foot would need to pull on the ground"};
 }  // namespace
 
-// The zero-order hold and CVODE. At a control instant t_k the torque jumps, so the acceleration
-// jumps by D1 = f(x_k, u_k) - f(x_k, u_{k-1}) and its rate by D2 = J(u_k) f(x_k, u_k) -
-// J(u_{k-1}) f(x_k, u_{k-1}) (J = df/dx). Restarting CVODE there throws its history away: Adams
-// starts again at order 1 with tiny steps, about six steps per 1 ms interval. Instead CVODE
-// integrates y = x - offset(t), where each instant adds (t - t_k) D1 + (t - t_k)^2 / 2 D2 to the
-// offset: y' = f(y + offset, u) - offset' is then continuous with a continuous first derivative
-// across t_k, and CVODE goes on at its order with its step size, about one step per interval. The
-// physics is unchanged (x = y + offset exactly, u held), only what the integrator sees is
-// smoother. Error weights and root functions are those of x; the offset is dropped at every
-// restart (start, impact, disturbance) and before its size would cost digits of x.
+// The zero-order hold and CVODE. At a control instant t_k the torque jumps, so x' = f(x, u) jumps
+// by D1 = f(x_k, u_k) - f(x_k, u_{k-1}) and x'' by D2 (Model::torque_step_response gives both
+// exactly). Restarting CVODE there throws its history away: Adams starts again at order 1 with
+// tiny steps, about six steps per 1 ms interval. Instead CVODE integrates y = x - offset(t),
+// where each instant adds (t - t_k) D1 + (t - t_k)^2 / 2 D2 to the offset: y' = f(y + offset, u)
+// - offset' is then continuous with a continuous first derivative across t_k, and CVODE goes on
+// at its order with its step size, about one step per interval. The physics is unchanged
+// (x = y + offset exactly, u held), only what the integrator sees is smoother. Error weights and
+// root functions are those of x; the offset is dropped at every restart (start, impact,
+// disturbance) and before its size would cost digits of x.
 struct SimulatorCallbacks {
   static int rhs(double t, const double* y, double* dx, void* user) noexcept {
     auto* s = static_cast<Simulator*>(user);
@@ -197,35 +197,22 @@ bool Simulator::check_contact(const Vec5& ddq) noexcept {
 }
 
 bool Simulator::absorb_torque_jump(const Vec4& u_before) noexcept {
-  Vec10 x;
+  Vec10 x, f;
   x << q_, dq_;
-  Vec10 f_after, f_before;
-  if (!plant_rate(x, u_, f_after) || !plant_rate(x, u_before, f_before)) {
+  Vec5 d_ddq, d_dddq;
+  if (!plant_rate(x, u_, f) || plant_.torque_step_response(q_, dq_, u_ - u_before, d_ddq, d_dddq) != Status::kOk) {
     end(Outcome::kSolverFailure, "plant mass matrix not positive definite");
     return false;
   }
-  if (!check_contact(f_after.tail<5>())) return false;
+  if (!check_contact(f.tail<5>())) return false;
   // x = y + offset loses eps |offset| of x: restart before that reaches 1 % of atol.
   if (std::numeric_limits<double>::epsilon() * offset_.value(t_).cwiseAbs().maxCoeff() > 1e-2 * opt_.atol) {
     need_reset_ = true;
     return true;
   }
-  // J f by forward differences, step sqrt(eps) relative to the state.
-  auto jacobian_times_rate = [&](const Vec4& u, const Vec10& f, Vec10& jf) {
-    const double norm = f.norm();
-    if (norm == 0.0) return (jf.setZero(), true);
-    const double h = 1.5e-8 * (1.0 + x.norm()) / norm;
-    Vec10 f_h;
-    if (!plant_rate(x + h * f, u, f_h)) return false;
-    jf = (f_h - f) / h;
-    return true;
-  };
-  Vec10 jf_after, jf_before;
-  if (!jacobian_times_rate(u_, f_after, jf_after) || !jacobian_times_rate(u_before, f_before, jf_before)) {
-    end(Outcome::kSolverFailure, "plant mass matrix not positive definite");
-    return false;
-  }
-  const Vec10 d1 = f_after - f_before, d2 = jf_after - jf_before;
+  Vec10 d1, d2;  // jumps of x' and x'' (positions, then velocities)
+  d1 << Vec5::Zero(), d_ddq;
+  d2 << d_ddq, d_dddq;
   const double s = t_ - offset_.t0;  // offset += (t - t_k) d1 + (t - t_k)^2 / 2 d2
   offset_.c0 += s * (0.5 * s * d2 - d1);
   offset_.c1 += d1 - s * d2;

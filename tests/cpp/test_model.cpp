@@ -66,6 +66,30 @@ TEST(Model, MdotMinusTwoCIsSkewAndCdqIsTheCoriolisVector) {
   }
 }
 
+TEST(Model, TorqueStepResponseMatchesFiniteDifferencesAlongTheFlow) {
+  // With u held, d/dt ddq = d/ds ddq(x + s f(x, u), u); the step response is its change with u.
+  const Model model;
+  Random rng;
+  for (int n = 0; n < kSamples; ++n) {
+    const Vec5 q = rng.vec5(-1.5, 1.5), dq = rng.vec5(-3, 3);
+    const Vec4 u_before = rng.vec4(-50, 50), u_after = rng.vec4(-50, 50);
+    auto ddq = [&](const Vec5& qq, const Vec5& vv, const Vec4& u) {
+      Vec5 a;
+      EXPECT_EQ(model.forward_dynamics(qq, vv, u, a), Status::kOk);
+      return a;
+    };
+    auto jerk = [&](const Vec4& u) {
+      const Vec5 a = ddq(q, dq, u);
+      return Vec5(derivative([&](double s) { return ddq(q + s * dq, dq + s * a, u); }));
+    };
+    Vec5 d_ddq, d_dddq;
+    ASSERT_EQ(model.torque_step_response(q, dq, u_after - u_before, d_ddq, d_dddq), Status::kOk);
+    EXPECT_LT(error(d_ddq, ddq(q, dq, u_after) - ddq(q, dq, u_before)), 1e-12);
+    EXPECT_LT(error(d_dddq, jerk(u_after) - jerk(u_before)), kFdTol);
+    EXPECT_GT(d_dddq.norm(), 1.0);  // a meaningful scale for the comparison
+  }
+}
+
 TEST(Model, GravityVectorIsTheGradientOfThePotential) {
   const Model model;
   Random rng;

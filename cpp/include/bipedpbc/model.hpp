@@ -88,6 +88,11 @@ class Model {
   double angular_momentum(const Vec5& q, const Vec5& dq) const noexcept;
   /// ddq from M ddq = B u - C dq - G. Returns kNotPositiveDefinite if M cannot be factored.
   Status forward_dynamics(const Vec5& q, const Vec5& dq, const Vec4& u, Vec5& ddq) const noexcept;
+  /// Response to a step du of the joint torques at (q, dq): ddq changes by d_ddq = M^-1 B du and
+  /// its time derivative (u held) by d_dddq. Both are affine in u, so these do not depend on u.
+  /// Returns kNotPositiveDefinite if M cannot be factored.
+  Status torque_step_response(const Vec5& q, const Vec5& dq, const Vec4& du, Vec5& d_ddq,
+                              Vec5& d_dddq) const noexcept;
 
   // ---- impact ----------------------------------------------------------------------------
   /// Rigid impact of the swing foot at (q, dq): the striking foot sticks, the old stance foot is
