@@ -262,17 +262,24 @@ Model::ThetaTerms Model::theta_terms_at(const Trig& t, const Vec5& v) const noex
 
 Vec2 Model::center_of_mass_acceleration(const Vec5& q, const Vec5& dq,
                                         const Vec5& ddq) const noexcept {
-  // c = sum_k b_k (sin, cos)(phi_k) / m: c'' = sum_k b_k [phi_k'' (cos, -sin) - phi_k'^2 (sin, cos)] / m
-  const Trig t = trig(q);
+  return weighted_com_acceleration_at(trig(q), dq, ddq) / params_.total_mass();
+}
+
+Vec2 Model::weighted_com_acceleration_at(const Trig& t, const Vec5& dq, const Vec5& ddq) const noexcept {
+  // m c = sum_k b_k (sin, cos)(phi_k): m c'' = sum_k b_k [phi_k'' (cos, -sin) - phi_k'^2 (sin, cos)]
   const Vec5 w1 = angles(ddq).cwiseProduct(b_);
   const Vec5 w2 = angles(dq).cwiseAbs2().cwiseProduct(b_);
-  return Vec2(w1.dot(t.c) - w2.dot(t.s), -w1.dot(t.s) - w2.dot(t.c)) / params_.total_mass();
+  return Vec2(w1.dot(t.c) - w2.dot(t.s), -w1.dot(t.s) - w2.dot(t.c));
 }
 
 Vec2 Model::stance_force(const Vec5& q, const Vec5& dq, const Vec5& ddq) const noexcept {
-  Vec2 f = center_of_mass_acceleration(q, dq, ddq);
-  f.y() += params_.gravity;
-  return params_.total_mass() * f;
+  return stance_force_at(trig(q), dq, ddq);
+}
+
+Vec2 Model::stance_force_at(const Trig& t, const Vec5& dq, const Vec5& ddq) const noexcept {
+  Vec2 f = weighted_com_acceleration_at(t, dq, ddq);
+  f.y() += params_.total_mass() * params_.gravity;
+  return f;
 }
 
 Mat5 Model::mass_matrix(const Vec5& q) const noexcept { return mass_matrix_at(trig(q)); }
@@ -382,7 +389,18 @@ double Model::angular_momentum(const Vec5& q, const Vec5& dq) const noexcept {
 
 Status Model::forward_dynamics(const Vec5& q, const Vec5& dq, const Vec4& u,
                                Vec5& ddq) const noexcept {
+  return forward_dynamics_at(trig(q), dq, u, ddq);
+}
+
+Status Model::forward_dynamics(const Vec5& q, const Vec5& dq, const Vec4& u, Vec5& ddq,
+                               Vec2& stance_force) const noexcept {
   const Trig t = trig(q);
+  const Status s = forward_dynamics_at(t, dq, u, ddq);
+  stance_force = stance_force_at(t, dq, ddq);
+  return s;
+}
+
+Status Model::forward_dynamics_at(const Trig& t, const Vec5& dq, const Vec4& u, Vec5& ddq) const noexcept {
   Ldlt f;
   if (!ldlt(mass_matrix_at(t), f)) return Status::kNotPositiveDefinite;
   Vec5 rhs = -bias_forces_at(t, dq);

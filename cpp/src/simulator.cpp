@@ -82,9 +82,10 @@ struct SimulatorCallbacks {
       const Eigen::Map<const Vec5> dq(x.data() + 5);
       Vec4 u = s->u_;
       if (s->opt_.control_period == 0.0 && s->controller_.compute(q, dq, u) != Status::kOk) return -1;
-      Vec10 f;
-      if (!s->plant_rate(x, u, f)) return -1;
-      g[6] = s->plant_.stance_force(q, dq, f.tail<5>()).y();
+      Vec5 ddq;
+      Vec2 force;
+      if (s->plant_.forward_dynamics(q, dq, u + s->disturbance_, ddq, force) != Status::kOk) return -1;
+      g[6] = force.y();
     }
     return 0;
   }
@@ -174,8 +175,13 @@ bool Simulator::plant_rate(const Vec10& x, const Vec4& u, Vec10& dx) noexcept {
   return true;
 }
 
-bool Simulator::check_contact(const Vec5& ddq) noexcept {
-  const Vec2 F = plant_.stance_force(q_, dq_, ddq);
+bool Simulator::check_contact() noexcept {
+  Vec5 ddq;
+  Vec2 F;
+  if (plant_.forward_dynamics(q_, dq_, u_ + disturbance_, ddq, F) != Status::kOk) {
+    end(Outcome::kSolverFailure, "plant mass matrix not positive definite");
+    return false;
+  }
   char buf[160];
   if (opt_.unilateral_contact && F.y() < 0) {
     std::snprintf(buf, sizeof buf, "stance foot would need to pull on the ground (F_n = %.3g N at t = %.4f s)", F.y(), t_);
@@ -197,14 +203,12 @@ bool Simulator::check_contact(const Vec5& ddq) noexcept {
 }
 
 bool Simulator::absorb_torque_jump(const Vec4& u_before) noexcept {
-  Vec10 x, f;
-  x << q_, dq_;
+  if (!check_contact()) return false;
   Vec5 d_ddq, d_dddq;
-  if (!plant_rate(x, u_, f) || plant_.torque_step_response(q_, dq_, u_ - u_before, d_ddq, d_dddq) != Status::kOk) {
+  if (plant_.torque_step_response(q_, dq_, u_ - u_before, d_ddq, d_dddq) != Status::kOk) {
     end(Outcome::kSolverFailure, "plant mass matrix not positive definite");
     return false;
   }
-  if (!check_contact(f.tail<5>())) return false;
   // x = y + offset loses eps |offset| of x: restart before that reaches 1 % of atol.
   if (std::numeric_limits<double>::epsilon() * offset_.value(t_).cwiseAbs().maxCoeff() > 1e-2 * opt_.atol) {
     need_reset_ = true;
@@ -309,12 +313,7 @@ Outcome Simulator::advance_to(double t_target) noexcept {
     if (need_reset_) {
       // The torque or the state just jumped (start, impact, new disturbance): a jump of the
       // contact force is no crossing the root function could see, so check it here.
-      Vec10 f;
-      if (!plant_rate((Vec10() << q_, dq_).finished(), u_, f)) {
-        end(Outcome::kSolverFailure, "plant mass matrix not positive definite");
-        break;
-      }
-      if (!check_contact(f.tail<5>())) break;
+      if (!check_contact()) break;
       offset_ = HoldOffset{};
       offset_.t0 = t_;
       xq = q_;

@@ -90,6 +90,26 @@ TEST(Model, TorqueStepResponseMatchesFiniteDifferencesAlongTheFlow) {
   }
 }
 
+TEST(Model, ForwardDynamicsWithTheStanceForceIsBothCallsInOne) {
+  const Model model;
+  Random rng;
+  for (int n = 0; n < kSamples; ++n) {
+    const Vec5 q = rng.vec5(-1.5, 1.5), dq = rng.vec5(-3, 3);
+    const Vec4 u = rng.vec4(-50, 50);
+    Vec5 a, b;
+    Vec2 force;
+    ASSERT_EQ(model.forward_dynamics(q, dq, u, a), Status::kOk);
+    ASSERT_EQ(model.forward_dynamics(q, dq, u, b, force), Status::kOk);
+    EXPECT_EQ(a, b);
+    EXPECT_LT(error(force, model.stance_force(q, dq, a)), 1e-14);
+    // The force is m (c'' + g e_z), c'' the CoM acceleration along the motion.
+    const Vec2 com_acc = derivative(
+        [&](double s) { return Vec2(model.center_of_mass_jacobian(q + s * dq) * (dq + s * a)); });
+    const Vec2 weight(0.0, model.parameters().total_mass() * model.parameters().gravity);
+    EXPECT_LT(error(force, model.parameters().total_mass() * com_acc + weight), kFdTol);
+  }
+}
+
 TEST(Model, GravityVectorIsTheGradientOfThePotential) {
   const Model model;
   Random rng;

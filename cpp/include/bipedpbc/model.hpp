@@ -88,6 +88,9 @@ class Model {
   double angular_momentum(const Vec5& q, const Vec5& dq) const noexcept;
   /// ddq from M ddq = B u - C dq - G. Returns kNotPositiveDefinite if M cannot be factored.
   Status forward_dynamics(const Vec5& q, const Vec5& dq, const Vec4& u, Vec5& ddq) const noexcept;
+  /// The same, and the ground force on the stance foot that goes with it (stance_force()).
+  Status forward_dynamics(const Vec5& q, const Vec5& dq, const Vec4& u, Vec5& ddq,
+                          Vec2& stance_force) const noexcept;
   /// Response to a step du of the joint torques at (q, dq): ddq changes by d_ddq = M^-1 B du and
   /// its time derivative (u held) by d_dddq. Both are affine in u, so these do not depend on u.
   /// Returns kNotPositiveDefinite if M cannot be factored.
@@ -127,6 +130,10 @@ class Model {
   Vec5 gravity_vector_at(const Trig& t) const noexcept;
   /// C dq + G.
   Vec5 bias_forces_at(const Trig& t, const Vec5& dq) const noexcept;
+  Status forward_dynamics_at(const Trig& t, const Vec5& dq, const Vec4& u, Vec5& ddq) const noexcept;
+  /// m_total times the CoM acceleration, and the stance force m_total (c'' + g e_z).
+  Vec2 weighted_com_acceleration_at(const Trig& t, const Vec5& dq, const Vec5& ddq) const noexcept;
+  Vec2 stance_force_at(const Trig& t, const Vec5& dq, const Vec5& ddq) const noexcept;
   /// theta, its gradient and its curvature v' Hess v from the stance-leg entries of t.
   struct ThetaTerms {
     double theta;

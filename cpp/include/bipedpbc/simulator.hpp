@@ -108,7 +108,7 @@ class Simulator {
   void record() noexcept;
   void end(Outcome o, std::string reason) noexcept;
   bool plant_rate(const Vec10& x, const Vec4& u, Vec10& dx) noexcept;  // dx = f(x, u + disturbance)
-  bool check_contact(const Vec5& ddq) noexcept;  // stance foot force admissible, step not too long
+  bool check_contact() noexcept;           // stance foot force admissible, step not too long
   bool absorb_torque_jump(const Vec4& u_before) noexcept;
   void handle_root(const int* which) noexcept;
   void apply_impact() noexcept;
