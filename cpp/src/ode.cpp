@@ -175,6 +175,7 @@ Status OdeSolver::reset(double t0, const double* x0) noexcept {
   long v = 0;
   if (CVodeGetNumSteps(mem_, &v) == CV_SUCCESS) steps_before_ += v;
   if (CVodeGetNumRhsEvals(mem_, &v) == CV_SUCCESS) rhs_before_ += v;
+  ++resets_;
   return CVodeReInit(mem_, t0, y) == CV_SUCCESS ? Status::kOk : Status::kSolverFailure;
 }
 
@@ -200,10 +201,10 @@ Status OdeSolver::set_root_direction(const int* directions) noexcept {
   return CVodeSetRootDirection(mem_, dir) == CV_SUCCESS ? Status::kOk : Status::kSolverFailure;
 }
 
-OdeSolver::Result OdeSolver::advance(double t_out, double* x) noexcept {
+OdeSolver::Result OdeSolver::advance(double t_out, double* x, double t_stop) noexcept {
   Result r;
   N_Vector y = static_cast<N_Vector>(y_);
-  CVodeSetStopTime(mem_, t_out);
+  CVodeSetStopTime(mem_, t_stop > t_out ? t_stop : t_out);
   realtype t = 0.0;
   r.flag = CVode(mem_, t_out, y, &t, CV_NORMAL);
   r.t = t;

@@ -109,8 +109,9 @@ Simulator::Simulator(const Model& plant, Controller& controller, const Simulatio
       nominal_period_(controller.gait().period > 0 ? controller.gait().period : 1.0),
       theta_plus_(controller.gait().theta_plus) {
   const int falling[kRoots] = {-1, -1, -1, -1, -1, -1, -1};
-  solver_.set_root_direction(falling);
-  solver_.set_error_weights(&SimulatorCallbacks::weights);
+  if (solver_.set_root_direction(falling) != Status::kOk ||
+      solver_.set_error_weights(&SimulatorCallbacks::weights) != Status::kOk)
+    throw Error(std::string("simulation: CVODE set-up failed: ") + solver_.last_message());
   steps_.reserve(options.steps);
 }
 
@@ -306,9 +307,11 @@ Outcome Simulator::advance_to(double t_target) noexcept {
   const bool zoh = opt_.control_period > 0.0;
   double x[kStateSize];
   while (outcome_ == Outcome::kRunning && t_ < t_target) {
-    double t_stop = zoh ? t_next_sample_ : t_next_output_;
-    const bool at_check = t_stop <= t_target;
-    if (!at_check) t_stop = t_target;
+    // CVODE never steps past the next sample (or output instant); a target before it is an
+    // interpolated state, so that stopping anywhere does not cut CVODE's steps short.
+    const double t_grid = zoh ? t_next_sample_ : t_next_output_;
+    const bool at_check = t_grid <= t_target;
+    const double t_out = at_check ? t_grid : t_target;
     Eigen::Map<Vec5> xq(x), xdq(x + 5);
     if (need_reset_) {
       // The torque or the state just jumped (start, impact, new disturbance): a jump of the
@@ -327,7 +330,7 @@ Outcome Simulator::advance_to(double t_target) noexcept {
       }
       need_reset_ = false;
     }
-    const OdeSolver::Result r = solver_.advance(t_stop, x);
+    const OdeSolver::Result r = solver_.advance(t_out, x, t_grid);
     t_ = r.t;
     const Vec10 state = Eigen::Map<const Vec10>(x) + offset_.value(t_);
     q_ = state.head<5>();
@@ -341,7 +344,7 @@ Outcome Simulator::advance_to(double t_target) noexcept {
       handle_root(r.roots_found);
       continue;
     }
-    if (!at_check || t_ < t_stop) continue;  // reached a communication point only
+    if (!at_check || t_ < t_out) continue;  // reached a communication point only
     ++sample_index_;
     if (zoh) {
       t_next_sample_ = static_cast<double>(sample_index_ + 1) * opt_.control_period;
@@ -349,6 +352,7 @@ Outcome Simulator::advance_to(double t_target) noexcept {
       if (!sample_control()) break;
       record();
       if (opt_.restart_at_samples) {
+        if (!check_contact()) break;  // now, not at the next call
         need_reset_ = true;
       } else if (!absorb_torque_jump(u_before)) {
         break;

@@ -154,6 +154,7 @@ void bind_control(py::module_& m) {
       .def_property_readonly("steps", &Simulator::steps)
       .def_property_readonly("solver_steps", &Simulator::solver_steps)
       .def_property_readonly("rhs_evaluations", &Simulator::rhs_evaluations)
+      .def_property_readonly("solver_restarts", &Simulator::solver_restarts)
       .def("trajectory", [](const Simulator& s) {
              const Trajectory& tr = s.trajectory();
              py::dict d;

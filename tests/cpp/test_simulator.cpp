@@ -180,6 +180,38 @@ TEST(Simulator, HeldTorqueIsTheControllerOutputAtTheSampleAndStaysUntilTheNext) 
   EXPECT_EQ(sim.run(), Outcome::kCompleted);
 }
 
+TEST(Simulator, StoppingBetweenSamplesDoesNotChangeTheIntegration) {
+  // CVODE's stop time is always the next sample; any other target is interpolated. So a caller
+  // that stops mid-interval, or a hair before a sample, gets the run() trajectory, with the same
+  // CVODE steps.
+  SimulationOptions opt;
+  opt.steps = 2;
+  const SimRun reference = simulate(ida(), opt);
+  ASSERT_EQ(reference.sim->outcome(), Outcome::kCompleted) << reference.sim->reason();
+  IdaPbc c(model(), gait());
+  Simulator sim(model(), c, opt);
+  const auto [q0, dq0] = off_orbit();
+  sim.reset(q0, dq0);
+  for (long k = 1; sim.outcome() == Outcome::kRunning; ++k) {
+    sim.advance_to((k - 0.5) * 1e-3);
+    sim.advance_to(k * 1e-3 - 1e-13);
+  }
+  ASSERT_EQ(sim.outcome(), Outcome::kCompleted) << sim.reason();
+  EXPECT_EQ(sim.solver_steps(), reference.sim->solver_steps());
+  const Trajectory &x = sim.trajectory(), &y = reference.tr();
+  ASSERT_EQ(x.t.size(), y.t.size());
+  // Bit for bit up to the first impact. CVODE then brackets the impact root from other points
+  // (the interval up to each target first, the rest on the next call) and finds it 3e-15 s away.
+  for (size_t i = 0; i < x.t.size(); ++i) {
+    if (x.step[i] == 0 && y.step[i] == 0 && i + 1 < x.t.size() && x.step[i + 1] == 0) {
+      ASSERT_TRUE(x.t[i] == y.t[i] && x.q[i] == y.q[i] && x.dq[i] == y.dq[i] && x.u[i] == y.u[i]) << i;
+    } else {
+      ASSERT_NEAR(x.t[i], y.t[i], 1e-13) << i;
+      ASSERT_LT((x.q[i] - y.q[i]).norm() + (x.dq[i] - y.dq[i]).norm(), 1e-9) << i;
+    }
+  }
+}
+
 TEST(Simulator, RecordedLyapunovIsTheValueAtTheSampleState) {
   const SimRun r = simulate(ida());
   const Trajectory& tr = r.tr();

@@ -56,12 +56,17 @@ class OdeSolver {
     bool root = false;     ///< stopped at a root of g
     int roots_found[8] = {0};  ///< CVodeGetRootInfo for the first 8 root functions
   };
-  /// Integrates towards t_out without stepping past it; x receives the state at the time reached.
-  Result advance(double t_out, double* x) noexcept;
+  /// Integrates towards t_out without stepping past t_stop (>= t_out; default t_out); x receives
+  /// the state at the time reached, interpolated when CVODE stepped beyond t_out. A stop time
+  /// only where the right-hand side changes lets a caller ask for states in between without
+  /// cutting CVODE's steps short.
+  Result advance(double t_out, double* x, double t_stop) noexcept;
+  Result advance(double t_out, double* x) noexcept { return advance(t_out, x, t_out); }
 
   /// Cumulative counters since construction (CVODE's own restart at each reset()).
   long steps() const noexcept;
   long rhs_evaluations() const noexcept;
+  long resets() const noexcept { return resets_; }  ///< reset() calls (each restarts at order 1)
   /// The last message CVODE reported (empty if none).
   const char* last_message() const noexcept { return message_; }
 
@@ -82,6 +87,7 @@ class OdeSolver {
   void* A_ = nullptr;     // SUNMatrix (BDF)
   void* ls_ = nullptr;    // SUNLinearSolver (BDF)
   long steps_before_ = 0, rhs_before_ = 0;  // counts of the runs before the last reset
+  long resets_ = 0;
   char message_[256] = {0};
   friend struct OdeCallbacks;
 };

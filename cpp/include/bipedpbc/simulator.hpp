@@ -101,6 +101,9 @@ class Simulator {
   const SimulationOptions& options() const noexcept { return opt_; }
   long solver_steps() const noexcept { return solver_.steps(); }
   long rhs_evaluations() const noexcept { return solver_.rhs_evaluations(); }
+  /// CVODE restarts (CVodeReInit) since construction: the start, impacts, disturbance changes,
+  /// and the samples when restart_at_samples or when the hold offset grew too large.
+  long solver_restarts() const noexcept { return solver_.resets(); }
 
  private:
   friend struct SimulatorCallbacks;
