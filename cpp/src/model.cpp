@@ -389,19 +389,21 @@ double Model::angular_momentum(const Vec5& q, const Vec5& dq) const noexcept {
 
 Status Model::forward_dynamics(const Vec5& q, const Vec5& dq, const Vec4& u,
                                Vec5& ddq) const noexcept {
-  return forward_dynamics_at(trig(q), dq, u, ddq);
+  Ldlt f;
+  return forward_dynamics_at(trig(q), dq, u, ddq, f);
 }
 
 Status Model::forward_dynamics(const Vec5& q, const Vec5& dq, const Vec4& u, Vec5& ddq,
                                Vec2& stance_force) const noexcept {
   const Trig t = trig(q);
-  const Status s = forward_dynamics_at(t, dq, u, ddq);
+  Ldlt f;
+  const Status s = forward_dynamics_at(t, dq, u, ddq, f);
   stance_force = stance_force_at(t, dq, ddq);
   return s;
 }
 
-Status Model::forward_dynamics_at(const Trig& t, const Vec5& dq, const Vec4& u, Vec5& ddq) const noexcept {
-  Ldlt f;
+Status Model::forward_dynamics_at(const Trig& t, const Vec5& dq, const Vec4& u, Vec5& ddq,
+                                  Ldlt& f) const noexcept {
   if (!ldlt(mass_matrix_at(t), f)) return Status::kNotPositiveDefinite;
   Vec5 rhs = -bias_forces_at(t, dq);
   rhs.head<4>() += u;
@@ -409,20 +411,12 @@ Status Model::forward_dynamics_at(const Trig& t, const Vec5& dq, const Vec4& u, 
   return ddq.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 
-Status Model::torque_step_response(const Vec5& q, const Vec5& dq, const Vec4& du, Vec5& d_ddq,
-                                   Vec5& d_dddq) const noexcept {
-  // M ddq + h(q, dq) = B u, and with u held M dddq + (dM/dt) ddq + dh/dt = 0. In phi = A q,
-  // M = A' M_phi A + rotor and h = A' (Sd dphi^2 - g b o sin phi), so the terms of the second
-  // equation that depend on ddq (hence on u) are A' [(dM_phi/dt) ddphi + 2 Sd (dphi o ddphi)],
-  // with (dM_phi/dt)_jk = -Sd_jk (dphi_j - dphi_k).
-  const Trig t = trig(q);
-  Ldlt f;
-  if (!ldlt(mass_matrix_at(t), f)) return Status::kNotPositiveDefinite;
-  Vec5 b = Vec5::Zero();
-  b.head<4>() = du;
-  d_ddq = ldlt_solve(f, b);
-  const Vec5 dphi = angles(dq), ddphi = angles(d_ddq);
-  const Mat5 Sd = sine_weights(t);
+// The time derivative of M ddq + h = B u with u held is M dddq + (dM/dt) ddq + dh/dt = 0. In
+// phi = A q, M = A' M_phi A + rotor and h = A' (Sd dphi^2 - g b o sin phi), with
+// (dM_phi/dt)_jk = -Sd_jk (dphi_j - dphi_k) and Cd_jk = D_jk cos(phi_j - phi_k):
+//   (dM/dt) ddq + dh/dt = A' [(dM_phi/dt) ddphi + 2 Sd (dphi o ddphi)]                (linear in ddq)
+//                       + A' [(Cd o (dphi_j - dphi_k)) dphi^2 - g b o cos(phi) o dphi]   (not)
+Vec5 Model::rate_terms_linear_in_ddq(const Mat5& Sd, const Vec5& dphi, const Vec5& ddphi) noexcept {
   Vec5 r;
 #pragma GCC unroll 5
   for (int j = 0; j < 5; ++j) {
@@ -431,7 +425,38 @@ Status Model::torque_step_response(const Vec5& q, const Vec5& dq, const Vec4& du
     for (int k = 0; k < 5; ++k) sum += Sd(j, k) * ((dphi[k] - dphi[j]) * ddphi[k] + 2.0 * dphi[k] * ddphi[k]);
     r[j] = sum;
   }
-  d_dddq = -ldlt_solve(f, angles_transpose(r));
+  return angles_transpose(r);
+}
+
+Status Model::jerk(const Vec5& q, const Vec5& dq, const Vec4& u, Vec5& ddq, Vec5& dddq) const noexcept {
+  const Trig t = trig(q);
+  Ldlt f;
+  const Status s = forward_dynamics_at(t, dq, u, ddq, f);
+  if (s == Status::kNotPositiveDefinite) return s;
+  const Vec5 dphi = angles(dq);
+  Vec5 r;  // the terms not linear in ddq, in phi
+#pragma GCC unroll 5
+  for (int j = 0; j < 5; ++j) {
+    double sum = -params_.gravity * b_[j] * t.c[j] * dphi[j];
+#pragma GCC unroll 5
+    for (int k = 0; k < 5; ++k)
+      if (k != j) sum += D_(j, k) * (t.c[j] * t.c[k] + t.s[j] * t.s[k]) * (dphi[j] - dphi[k]) * dphi[k] * dphi[k];
+    r[j] = sum;
+  }
+  dddq = -ldlt_solve(f, rate_terms_linear_in_ddq(sine_weights(t), dphi, angles(ddq)) + angles_transpose(r));
+  return s == Status::kOk && dddq.allFinite() ? Status::kOk : Status::kNotFinite;
+}
+
+Status Model::torque_step_response(const Vec5& q, const Vec5& dq, const Vec4& du, Vec5& d_ddq,
+                                   Vec5& d_dddq) const noexcept {
+  // M ddq + h = B u and its time derivative are affine in u: only the terms linear in ddq change.
+  const Trig t = trig(q);
+  Ldlt f;
+  if (!ldlt(mass_matrix_at(t), f)) return Status::kNotPositiveDefinite;
+  Vec5 b = Vec5::Zero();
+  b.head<4>() = du;
+  d_ddq = ldlt_solve(f, b);
+  d_dddq = -ldlt_solve(f, rate_terms_linear_in_ddq(sine_weights(t), angles(dq), angles(d_ddq)));
   return d_ddq.allFinite() && d_dddq.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 

@@ -41,16 +41,17 @@ const char* const kFallRoot[kRoots] = {"", "hip below the ground", "stance knee 
                                        "stance foot would need to pull on the ground"};
 }  // namespace
 
-// The zero-order hold and CVODE. At a control instant t_k the torque jumps, so x' = f(x, u) jumps
-// by D1 = f(x_k, u_k) - f(x_k, u_{k-1}) and x'' by D2 (Model::torque_step_response gives both
-// exactly). Restarting CVODE there throws its history away: Adams starts again at order 1 with
-// tiny steps, about six steps per 1 ms interval. Instead CVODE integrates y = x - offset(t),
-// where each instant adds (t - t_k) D1 + (t - t_k)^2 / 2 D2 to the offset: y' = f(y + offset, u)
-// - offset' is then continuous with a continuous first derivative across t_k, and CVODE goes on
-// at its order with its step size, about one step per interval. The physics is unchanged
-// (x = y + offset exactly, u held), only what the integrator sees is smoother. Error weights and
-// root functions are those of x; the offset is dropped at every restart (start, impact,
-// disturbance) and before its size would cost digits of x.
+// The zero-order hold and CVODE. At a control instant t_k the torque jumps, so the derivatives
+// x', x'' and x''' of the state jump by D1, D2 and D3 (Model::torque_step_response gives the
+// first two exactly, D3 comes from differences of Model::jerk). Restarting CVODE there throws
+// its history away: Adams starts again at order 1 with tiny steps, about six steps per 1 ms
+// interval. Instead CVODE integrates y = x - offset(t), where each instant adds
+// (t - t_k) D1 + (t - t_k)^2 / 2 D2 + (t - t_k)^3 / 6 D3 to the offset: y is then smooth to third
+// order across t_k, and CVODE goes on at its order with its step size, about one step per
+// interval. The physics is unchanged (x = y + offset exactly, u held), only what the integrator
+// sees is smoother. Error weights and root functions are those of x; the offset is dropped at
+// every restart (start, impact, disturbance) and before its size would cost digits of x.
+// docs/simulation.md has the measurements.
 struct SimulatorCallbacks {
   static int rhs(double t, const double* y, double* dx, void* user) noexcept {
     auto* s = static_cast<Simulator*>(user);
@@ -176,8 +177,7 @@ bool Simulator::plant_rate(const Vec10& x, const Vec4& u, Vec10& dx) noexcept {
   return true;
 }
 
-bool Simulator::check_contact() noexcept {
-  Vec5 ddq;
+bool Simulator::check_contact(Vec5& ddq) noexcept {
   Vec2 F;
   if (plant_.forward_dynamics(q_, dq_, u_ + disturbance_, ddq, F) != Status::kOk) {
     end(Outcome::kSolverFailure, "plant mass matrix not positive definite");
@@ -204,7 +204,8 @@ bool Simulator::check_contact() noexcept {
 }
 
 bool Simulator::absorb_torque_jump(const Vec4& u_before) noexcept {
-  if (!check_contact()) return false;
+  Vec5 a_after;
+  if (!check_contact(a_after)) return false;
   Vec5 d_ddq, d_dddq;
   if (plant_.torque_step_response(q_, dq_, u_ - u_before, d_ddq, d_dddq) != Status::kOk) {
     end(Outcome::kSolverFailure, "plant mass matrix not positive definite");
@@ -215,13 +216,28 @@ bool Simulator::absorb_torque_jump(const Vec4& u_before) noexcept {
     need_reset_ = true;
     return true;
   }
-  Vec10 d1, d2;  // jumps of x' and x'' (positions, then velocities)
+  // The jump of x''' has d_dddq on the positions; on the velocities it is the jump of the rate
+  // of the jerk j, by a forward difference along both motions (the jumps of x' and x'' make them
+  // leave x_k in different directions): [j(x + h f+, u+) - j(x + h f-, u-) - (j+ - j-)] / h.
+  const Vec5 a_before = a_after - d_ddq;
+  const double h = 1.5e-8 * (1.0 + std::sqrt(q_.squaredNorm() + dq_.squaredNorm())) /
+                   std::sqrt(dq_.squaredNorm() + a_after.squaredNorm());
+  Vec5 a_h, j_h_after, j_h_before;
+  if (plant_.jerk(q_ + h * dq_, dq_ + h * a_after, u_ + disturbance_, a_h, j_h_after) != Status::kOk ||
+      plant_.jerk(q_ + h * dq_, dq_ + h * a_before, u_before + disturbance_, a_h, j_h_before) != Status::kOk) {
+    end(Outcome::kSolverFailure, "plant mass matrix not positive definite");
+    return false;
+  }
+  Vec10 d1, d2, d3;  // jumps of x', x'' and x''' (positions, then velocities)
   d1 << Vec5::Zero(), d_ddq;
   d2 << d_ddq, d_dddq;
-  const double s = t_ - offset_.t0;  // offset += (t - t_k) d1 + (t - t_k)^2 / 2 d2
-  offset_.c0 += s * (0.5 * s * d2 - d1);
-  offset_.c1 += d1 - s * d2;
-  offset_.c2 += 0.5 * d2;
+  d3 << d_dddq, (j_h_after - j_h_before - d_dddq) / h;
+  // offset += (t - t_k) d1 + (t - t_k)^2 / 2 d2 + (t - t_k)^3 / 6 d3, in powers of t - t0
+  const double s = t_ - offset_.t0;
+  offset_.c0 += s * (0.5 * s * d2 - d1) - (s * s * s / 6) * d3;
+  offset_.c1 += d1 - s * d2 + (0.5 * s * s) * d3;
+  offset_.c2 += 0.5 * d2 - (0.5 * s) * d3;
+  offset_.c3 += d3 / 6;
   return true;
 }
 
@@ -316,7 +332,8 @@ Outcome Simulator::advance_to(double t_target) noexcept {
     if (need_reset_) {
       // The torque or the state just jumped (start, impact, new disturbance): a jump of the
       // contact force is no crossing the root function could see, so check it here.
-      if (!check_contact()) break;
+      Vec5 ddq;
+      if (!check_contact(ddq)) break;
       offset_ = HoldOffset{};
       offset_.t0 = t_;
       xq = q_;
@@ -352,7 +369,8 @@ Outcome Simulator::advance_to(double t_target) noexcept {
       if (!sample_control()) break;
       record();
       if (opt_.restart_at_samples) {
-        if (!check_contact()) break;  // now, not at the next call
+        Vec5 ddq;
+      if (!check_contact(ddq)) break;  // now, not at the next call
         need_reset_ = true;
       } else if (!absorb_torque_jump(u_before)) {
         break;

@@ -66,6 +66,29 @@ TEST(Model, MdotMinusTwoCIsSkewAndCdqIsTheCoriolisVector) {
   }
 }
 
+TEST(Model, JerkMatchesFiniteDifferencesAlongTheFlow) {
+  const Model model;
+  Random rng;
+  for (int n = 0; n < kSamples; ++n) {
+    const Vec5 q = rng.vec5(-1.5, 1.5), dq = rng.vec5(-3, 3);
+    const Vec4 u = rng.vec4(-50, 50);
+    Vec5 ddq, dddq, a;
+    ASSERT_EQ(model.jerk(q, dq, u, ddq, dddq), Status::kOk);
+    ASSERT_EQ(model.forward_dynamics(q, dq, u, a), Status::kOk);
+    EXPECT_EQ(ddq, a);
+    // h = 2e-6: the accelerations of these random states change fast, and at the default
+    // 1e-5 the h^2 truncation of the central difference reaches 1e-7 relative.
+    const Vec5 fd = derivative(
+        [&](double s) {
+          Vec5 v;
+          EXPECT_EQ(model.forward_dynamics(q + s * dq, dq + s * a, u, v), Status::kOk);
+          return v;
+        },
+        2e-6);
+    EXPECT_LT(error(dddq, fd), kFdTol);
+  }
+}
+
 TEST(Model, TorqueStepResponseMatchesFiniteDifferencesAlongTheFlow) {
   // With u held, d/dt ddq = d/ds ddq(x + s f(x, u), u); the step response is its change with u.
   const Model model;

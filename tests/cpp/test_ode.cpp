@@ -140,8 +140,10 @@ TEST(OdeSolver, UsesTheCallersErrorWeights) {
   Eigen::Matrix<double, 10, 1> a, b;
   weight_factor = 1.0;
   const long steps_a = run_passive(by_tolerances, a), steps_b = run_passive(by_weights, b);
+  // The same weights: the same steps and, up to how rtol |x| + atol is rounded (bit for bit on
+  // x86-64; a compiler that fuses the multiply-add rounds it once), the same result.
   EXPECT_EQ(steps_a, steps_b);
-  EXPECT_EQ(0, std::memcmp(a.data(), b.data(), sizeof(double) * 10)) << "same weights, same bits";
+  EXPECT_LT((a - b).norm(), 1e-13 * a.norm());
   // Weights 100 times smaller accept 100 times larger errors: fewer steps, a different result.
   weight_factor = 0.01;
   OdeSolver loose(10, &passive_rhs, &user, options);

@@ -91,6 +91,8 @@ class Model {
   /// The same, and the ground force on the stance foot that goes with it (stance_force()).
   Status forward_dynamics(const Vec5& q, const Vec5& dq, const Vec4& u, Vec5& ddq,
                           Vec2& stance_force) const noexcept;
+  /// ddq and its time derivative dddq along the motion with u held (the jerk).
+  Status jerk(const Vec5& q, const Vec5& dq, const Vec4& u, Vec5& ddq, Vec5& dddq) const noexcept;
   /// Response to a step du of the joint torques at (q, dq): ddq changes by d_ddq = M^-1 B du and
   /// its time derivative (u held) by d_dddq. Both are affine in u, so these do not depend on u.
   /// Returns kNotPositiveDefinite if M cannot be factored.
@@ -130,7 +132,6 @@ class Model {
   Vec5 gravity_vector_at(const Trig& t) const noexcept;
   /// C dq + G.
   Vec5 bias_forces_at(const Trig& t, const Vec5& dq) const noexcept;
-  Status forward_dynamics_at(const Trig& t, const Vec5& dq, const Vec4& u, Vec5& ddq) const noexcept;
   /// m_total times the CoM acceleration, and the stance force m_total (c'' + g e_z).
   Vec2 weighted_com_acceleration_at(const Trig& t, const Vec5& dq, const Vec5& ddq) const noexcept;
   Vec2 stance_force_at(const Trig& t, const Vec5& dq, const Vec5& ddq) const noexcept;
@@ -162,6 +163,10 @@ class Model {
   static bool ldlt(const Mat5& M, Ldlt& f) noexcept;
   /// x with M x = b.
   static Vec5 ldlt_solve(const Ldlt& f, const Vec5& b) noexcept;
+  /// ddq from M ddq = B u - h at trig(q) = t; f receives the factorization of M.
+  Status forward_dynamics_at(const Trig& t, const Vec5& dq, const Vec4& u, Vec5& ddq, Ldlt& f) const noexcept;
+  /// The terms of (dM/dt) ddq + dh/dt that are linear in ddq (model.cpp), from Sd, A dq, A ddq.
+  static Vec5 rate_terms_linear_in_ddq(const Mat5& Sd, const Vec5& dphi, const Vec5& ddphi) noexcept;
 
   Parameters params_;
   Mat5 A_;        // phi = A q

@@ -32,9 +32,9 @@ struct SimulationOptions {
   double friction = 0.6;         ///< mu
   bool record = true;            ///< keep the trajectory samples
   /// How CVODE crosses a control instant of the hold. false (default): it keeps its history and
-  /// integrates the state minus an offset that absorbs the torque jump (about one step per 1 ms
-  /// interval, see docs/simulation.md); true: CVodeReInit at every instant (order-1 restart,
-  /// about six steps per interval).
+  /// integrates the state minus an offset that absorbs the torque jump to third order (about one
+  /// step per 1 ms interval, see docs/simulation.md); true: CVodeReInit at every instant
+  /// (order-1 restart, about six steps per interval, less accurate).
   bool restart_at_samples = false;
   void validate() const;         ///< throws Error naming the bad option
 };
@@ -111,7 +111,7 @@ class Simulator {
   void record() noexcept;
   void end(Outcome o, std::string reason) noexcept;
   bool plant_rate(const Vec10& x, const Vec4& u, Vec10& dx) noexcept;  // dx = f(x, u + disturbance)
-  bool check_contact() noexcept;           // stance foot force admissible, step not too long
+  bool check_contact(Vec5& ddq) noexcept;  // stance force admissible, step not too long; ddq out
   bool absorb_torque_jump(const Vec4& u_before) noexcept;
   void handle_root(const int* which) noexcept;
   void apply_impact() noexcept;
@@ -128,13 +128,13 @@ class Simulator {
   Vec4 u_ = Vec4::Zero(), disturbance_ = Vec4::Zero();
   double foot_x_ = 0.0;
   bool need_reset_ = true;
-  // Under the hold CVODE integrates y = x - offset(t); offset(t) = c0 + c1 s + c2 s^2 with
-  // s = t - t0, reset to zero at every CVODE restart (simulator.cpp explains it).
+  // Under the hold CVODE integrates y = x - offset(t); offset(t) = c0 + c1 s + c2 s^2 + c3 s^3
+  // with s = t - t0, reset to zero at every CVODE restart (simulator.cpp explains it).
   struct HoldOffset {
-    Vec10 c0 = Vec10::Zero(), c1 = Vec10::Zero(), c2 = Vec10::Zero();
+    Vec10 c0 = Vec10::Zero(), c1 = Vec10::Zero(), c2 = Vec10::Zero(), c3 = Vec10::Zero();
     double t0 = 0.0;
-    Vec10 value(double t) const noexcept { const double s = t - t0; return c0 + s * (c1 + s * c2); }
-    Vec10 rate(double t) const noexcept { return c1 + (2 * (t - t0)) * c2; }
+    Vec10 value(double t) const noexcept { const double s = t - t0; return c0 + s * (c1 + s * (c2 + s * c3)); }
+    Vec10 rate(double t) const noexcept { const double s = t - t0; return c1 + s * (2 * c2 + (3 * s) * c3); }
   } offset_;
   Outcome outcome_ = Outcome::kRunning;
   std::string reason_;
