@@ -428,13 +428,8 @@ Vec5 Model::rate_terms_linear_in_ddq(const Mat5& Sd, const Vec5& dphi, const Vec
   return angles_transpose(r);
 }
 
-Status Model::jerk(const Vec5& q, const Vec5& dq, const Vec4& u, Vec5& ddq, Vec5& dddq) const noexcept {
-  const Trig t = trig(q);
-  Ldlt f;
-  const Status s = forward_dynamics_at(t, dq, u, ddq, f);
-  if (s == Status::kNotPositiveDefinite) return s;
-  const Vec5 dphi = angles(dq);
-  Vec5 r;  // the terms not linear in ddq, in phi
+Vec5 Model::rate_terms_free_of_ddq(const Trig& t, const Vec5& dphi) const noexcept {
+  Vec5 r;
 #pragma GCC unroll 5
   for (int j = 0; j < 5; ++j) {
     double sum = -params_.gravity * b_[j] * t.c[j] * dphi[j];
@@ -443,21 +438,57 @@ Status Model::jerk(const Vec5& q, const Vec5& dq, const Vec4& u, Vec5& ddq, Vec5
       if (k != j) sum += D_(j, k) * (t.c[j] * t.c[k] + t.s[j] * t.s[k]) * (dphi[j] - dphi[k]) * dphi[k] * dphi[k];
     r[j] = sum;
   }
-  dddq = -ldlt_solve(f, rate_terms_linear_in_ddq(sine_weights(t), dphi, angles(ddq)) + angles_transpose(r));
+  return angles_transpose(r);
+}
+
+Status Model::jerk(const Vec5& q, const Vec5& dq, const Vec4& u, Vec5& ddq, Vec5& dddq) const noexcept {
+  const Trig t = trig(q);
+  Ldlt f;
+  const Status s = forward_dynamics_at(t, dq, u, ddq, f);
+  if (s == Status::kNotPositiveDefinite) return s;
+  const Vec5 dphi = angles(dq);
+  dddq = -ldlt_solve(f, rate_terms_linear_in_ddq(sine_weights(t), dphi, angles(ddq)) + rate_terms_free_of_ddq(t, dphi));
   return s == Status::kOk && dddq.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 
-Status Model::torque_step_response(const Vec5& q, const Vec5& dq, const Vec4& du, Vec5& d_ddq,
-                                   Vec5& d_dddq) const noexcept {
-  // M ddq + h = B u and its time derivative are affine in u: only the terms linear in ddq change.
+Model::TorqueStep Model::torque_step(const Vec5& q, const Vec5& dq, const Vec4& u_before,
+                                     const Vec4& u_after) const noexcept {
+  TorqueStep r;
   const Trig t = trig(q);
   Ldlt f;
-  if (!ldlt(mass_matrix_at(t), f)) return Status::kNotPositiveDefinite;
+  r.status = forward_dynamics_at(t, dq, u_after, r.ddq, f);
+  if (r.status != Status::kOk) return r;
+  r.stance_force = stance_force_at(t, dq, r.ddq);
+  // Jumps of ddq and of the jerk: only the terms linear in ddq change with u.
   Vec5 b = Vec5::Zero();
-  b.head<4>() = du;
-  d_ddq = ldlt_solve(f, b);
-  d_dddq = -ldlt_solve(f, rate_terms_linear_in_ddq(sine_weights(t), angles(dq), angles(d_ddq)));
-  return d_ddq.allFinite() && d_dddq.allFinite() ? Status::kOk : Status::kNotFinite;
+  b.head<4>() = u_after - u_before;
+  const Vec5 d_ddq = ldlt_solve(f, b);
+  const Vec5 d_dddq = -ldlt_solve(f, rate_terms_linear_in_ddq(sine_weights(t), angles(dq), angles(d_ddq)));
+  // Jump of d/dt dddq: [j(q', v+, u_after) - j(q', v-, u_before) - d_dddq] / h, with q' = q + h dq
+  // and v+- = dq + h ddq+- (both motions leave (q, dq) with the same dq); one factorization at q'.
+  const double h = 1.5e-8 * (1.0 + std::sqrt(q.squaredNorm() + dq.squaredNorm())) /
+                   std::sqrt(dq.squaredNorm() + r.ddq.squaredNorm());
+  const Trig th = trig(q + h * dq);
+  Ldlt fh;
+  if (!ldlt(mass_matrix_at(th), fh)) {
+    r.status = Status::kNotPositiveDefinite;
+    return r;
+  }
+  const Mat5 Sdh = sine_weights(th);
+  auto jerk_h = [&](const Vec5& v, const Vec4& u) {
+    Vec5 rhs = -bias_forces_at(th, v);
+    rhs.head<4>() += u;
+    const Vec5 vphi = angles(v);
+    return Vec5(-ldlt_solve(fh, rate_terms_linear_in_ddq(Sdh, vphi, angles(ldlt_solve(fh, rhs))) +
+                                    rate_terms_free_of_ddq(th, vphi)));
+  };
+  const Vec5 d_ddddq =
+      (jerk_h(dq + h * r.ddq, u_after) - jerk_h(dq + h * (r.ddq - d_ddq), u_before) - d_dddq) / h;
+  r.d1 << Vec5::Zero(), d_ddq;
+  r.d2 << d_ddq, d_dddq;
+  r.d3 << d_dddq, d_ddddq;
+  if (!r.d3.allFinite() || !r.d2.allFinite()) r.status = Status::kNotFinite;
+  return r;
 }
 
 Vec5 Model::relabel(const Vec5& q) noexcept {

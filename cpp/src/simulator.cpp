@@ -42,10 +42,9 @@ const char* const kFallRoot[kRoots] = {"", "hip below the ground", "stance knee 
 }  // namespace
 
 // The zero-order hold and CVODE. At a control instant t_k the torque jumps, so the derivatives
-// x', x'' and x''' of the state jump by D1, D2 and D3 (Model::torque_step_response gives the
-// first two exactly, D3 comes from differences of Model::jerk). Restarting CVODE there throws
-// its history away: Adams starts again at order 1 with tiny steps, about six steps per 1 ms
-// interval. Instead CVODE integrates y = x - offset(t), where each instant adds
+// x', x'' and x''' of the state jump by D1, D2 and D3 (Model::torque_step). Restarting CVODE
+// there throws its history away: Adams starts again at order 1 with tiny steps, about six steps
+// per 1 ms interval. Instead CVODE integrates y = x - offset(t), where each instant adds
 // (t - t_k) D1 + (t - t_k)^2 / 2 D2 + (t - t_k)^3 / 6 D3 to the offset: y is then smooth to third
 // order across t_k, and CVODE goes on at its order with its step size, about one step per
 // interval. The physics is unchanged (x = y + offset exactly, u held), only what the integrator
@@ -177,12 +176,17 @@ bool Simulator::plant_rate(const Vec10& x, const Vec4& u, Vec10& dx) noexcept {
   return true;
 }
 
-bool Simulator::check_contact(Vec5& ddq) noexcept {
+bool Simulator::check_contact() noexcept {
+  Vec5 ddq;
   Vec2 F;
   if (plant_.forward_dynamics(q_, dq_, u_ + disturbance_, ddq, F) != Status::kOk) {
     end(Outcome::kSolverFailure, "plant mass matrix not positive definite");
     return false;
   }
+  return contact_admissible(F);
+}
+
+bool Simulator::contact_admissible(const Vec2& F) noexcept {
   char buf[160];
   if (opt_.unilateral_contact && F.y() < 0) {
     std::snprintf(buf, sizeof buf, "stance foot would need to pull on the ground (F_n = %.3g N at t = %.4f s)", F.y(), t_);
@@ -204,40 +208,23 @@ bool Simulator::check_contact(Vec5& ddq) noexcept {
 }
 
 bool Simulator::absorb_torque_jump(const Vec4& u_before) noexcept {
-  Vec5 a_after;
-  if (!check_contact(a_after)) return false;
-  Vec5 d_ddq, d_dddq;
-  if (plant_.torque_step_response(q_, dq_, u_ - u_before, d_ddq, d_dddq) != Status::kOk) {
+  const Model::TorqueStep j = plant_.torque_step(q_, dq_, u_before + disturbance_, u_ + disturbance_);
+  if (j.status != Status::kOk) {
     end(Outcome::kSolverFailure, "plant mass matrix not positive definite");
     return false;
   }
+  if (!contact_admissible(j.stance_force)) return false;
   // x = y + offset loses eps |offset| of x: restart before that reaches 1 % of atol.
   if (std::numeric_limits<double>::epsilon() * offset_.value(t_).cwiseAbs().maxCoeff() > 1e-2 * opt_.atol) {
     need_reset_ = true;
     return true;
   }
-  // The jump of x''' has d_dddq on the positions; on the velocities it is the jump of the rate
-  // of the jerk j, by a forward difference along both motions (the jumps of x' and x'' make them
-  // leave x_k in different directions): [j(x + h f+, u+) - j(x + h f-, u-) - (j+ - j-)] / h.
-  const Vec5 a_before = a_after - d_ddq;
-  const double h = 1.5e-8 * (1.0 + std::sqrt(q_.squaredNorm() + dq_.squaredNorm())) /
-                   std::sqrt(dq_.squaredNorm() + a_after.squaredNorm());
-  Vec5 a_h, j_h_after, j_h_before;
-  if (plant_.jerk(q_ + h * dq_, dq_ + h * a_after, u_ + disturbance_, a_h, j_h_after) != Status::kOk ||
-      plant_.jerk(q_ + h * dq_, dq_ + h * a_before, u_before + disturbance_, a_h, j_h_before) != Status::kOk) {
-    end(Outcome::kSolverFailure, "plant mass matrix not positive definite");
-    return false;
-  }
-  Vec10 d1, d2, d3;  // jumps of x', x'' and x''' (positions, then velocities)
-  d1 << Vec5::Zero(), d_ddq;
-  d2 << d_ddq, d_dddq;
-  d3 << d_dddq, (j_h_after - j_h_before - d_dddq) / h;
   // offset += (t - t_k) d1 + (t - t_k)^2 / 2 d2 + (t - t_k)^3 / 6 d3, in powers of t - t0
   const double s = t_ - offset_.t0;
-  offset_.c0 += s * (0.5 * s * d2 - d1) - (s * s * s / 6) * d3;
-  offset_.c1 += d1 - s * d2 + (0.5 * s * s) * d3;
-  offset_.c2 += 0.5 * d2 - (0.5 * s) * d3;
-  offset_.c3 += d3 / 6;
+  offset_.c0 += s * (0.5 * s * j.d2 - j.d1) - (s * s * s / 6) * j.d3;
+  offset_.c1 += j.d1 - s * j.d2 + (0.5 * s * s) * j.d3;
+  offset_.c2 += 0.5 * j.d2 - (0.5 * s) * j.d3;
+  offset_.c3 += j.d3 / 6;
   return true;
 }
 
@@ -332,8 +319,7 @@ Outcome Simulator::advance_to(double t_target) noexcept {
     if (need_reset_) {
       // The torque or the state just jumped (start, impact, new disturbance): a jump of the
       // contact force is no crossing the root function could see, so check it here.
-      Vec5 ddq;
-      if (!check_contact(ddq)) break;
+      if (!check_contact()) break;
       offset_ = HoldOffset{};
       offset_.t0 = t_;
       xq = q_;
@@ -369,8 +355,7 @@ Outcome Simulator::advance_to(double t_target) noexcept {
       if (!sample_control()) break;
       record();
       if (opt_.restart_at_samples) {
-        Vec5 ddq;
-      if (!check_contact(ddq)) break;  // now, not at the next call
+        if (!check_contact()) break;  // now, not at the next call
         need_reset_ = true;
       } else if (!absorb_torque_jump(u_before)) {
         break;

@@ -89,27 +89,46 @@ TEST(Model, JerkMatchesFiniteDifferencesAlongTheFlow) {
   }
 }
 
-TEST(Model, TorqueStepResponseMatchesFiniteDifferencesAlongTheFlow) {
-  // With u held, d/dt ddq = d/ds ddq(x + s f(x, u), u); the step response is its change with u.
+TEST(Model, TorqueStepJumpsMatchTheTwoMotionsThatLeaveTheState) {
+  // After a torque step at x = (q, dq) the motion under u_after replaces the one under u_before.
+  // x' jumps by f(x, u_after) - f(x, u_before); x'' and x''' by the differences of d/dt and
+  // d2/dt2 of f along the two motions: the jerks (tested above) and central differences of them.
   const Model model;
   Random rng;
   for (int n = 0; n < kSamples; ++n) {
     const Vec5 q = rng.vec5(-1.5, 1.5), dq = rng.vec5(-3, 3);
     const Vec4 u_before = rng.vec4(-50, 50), u_after = rng.vec4(-50, 50);
-    auto ddq = [&](const Vec5& qq, const Vec5& vv, const Vec4& u) {
-      Vec5 a;
-      EXPECT_EQ(model.forward_dynamics(qq, vv, u, a), Status::kOk);
-      return a;
+    const Model::TorqueStep step = model.torque_step(q, dq, u_before, u_after);
+    ASSERT_EQ(step.status, Status::kOk);
+    Vec5 a_after, a_before, j_after, j_before;
+    Vec2 force;
+    ASSERT_EQ(model.forward_dynamics(q, dq, u_after, a_after, force), Status::kOk);
+    ASSERT_EQ(model.jerk(q, dq, u_after, a_after, j_after), Status::kOk);
+    ASSERT_EQ(model.jerk(q, dq, u_before, a_before, j_before), Status::kOk);
+    EXPECT_EQ(step.ddq, a_after);
+    EXPECT_EQ(step.stance_force, force);
+    Vec10 d1, d2;
+    d1 << Vec5::Zero(), a_after - a_before;
+    d2 << a_after - a_before, j_after - j_before;
+    EXPECT_LT(error(step.d1, d1), 1e-12);
+    EXPECT_LT(error(step.d2, d2), 1e-12);
+    auto jerk_rate = [&](const Vec4& u, const Vec5& a) {
+      return Vec5(derivative(
+          [&](double s) {
+            Vec5 aa, jj;
+            EXPECT_EQ(model.jerk(q + s * dq, dq + s * a, u, aa, jj), Status::kOk);
+            return jj;
+          },
+          2e-6));
     };
-    auto jerk = [&](const Vec4& u) {
-      const Vec5 a = ddq(q, dq, u);
-      return Vec5(derivative([&](double s) { return ddq(q + s * dq, dq + s * a, u); }));
-    };
-    Vec5 d_ddq, d_dddq;
-    ASSERT_EQ(model.torque_step_response(q, dq, u_after - u_before, d_ddq, d_dddq), Status::kOk);
-    EXPECT_LT(error(d_ddq, ddq(q, dq, u_after) - ddq(q, dq, u_before)), 1e-12);
-    EXPECT_LT(error(d_dddq, jerk(u_after) - jerk(u_before)), kFdTol);
-    EXPECT_GT(d_dddq.norm(), 1.0);  // a meaningful scale for the comparison
+    Vec10 d3;
+    d3 << j_after - j_before, jerk_rate(u_after, a_after) - jerk_rate(u_before, a_before);
+    // torque_step differences forward with a step of ~sqrt(eps): its truncation error reaches
+    // 3.6e-6 relative for these fast random states (this central difference agrees with itself
+    // at a quarter of its step to 1e-8). In the simulator that is 3.6e-6 of a correction that
+    // is itself at the tolerance.
+    EXPECT_LT(error(step.d3, d3), 1e-5);
+    EXPECT_GT(step.d3.tail<5>().norm(), 1.0);  // a meaningful scale for the comparison
   }
 }
 

@@ -93,11 +93,19 @@ class Model {
                           Vec2& stance_force) const noexcept;
   /// ddq and its time derivative dddq along the motion with u held (the jerk).
   Status jerk(const Vec5& q, const Vec5& dq, const Vec4& u, Vec5& ddq, Vec5& dddq) const noexcept;
-  /// Response to a step du of the joint torques at (q, dq): ddq changes by d_ddq = M^-1 B du and
-  /// its time derivative (u held) by d_dddq. Both are affine in u, so these do not depend on u.
-  /// Returns kNotPositiveDefinite if M cannot be factored.
-  Status torque_step_response(const Vec5& q, const Vec5& dq, const Vec4& du, Vec5& d_ddq,
-                              Vec5& d_dddq) const noexcept;
+  /// What a step of the joint torques from u_before to u_after does at (q, dq), u held on both
+  /// sides: the acceleration and stance force after it, and the jumps of the time derivatives
+  /// x', x'' and x''' of x = (q, dq) (positions first, then velocities). The jumps of x' and x''
+  /// are exact (M ddq + h = B u and its time derivative are affine in u); the velocity part of
+  /// the x''' jump is a forward difference of the jerk along the two motions that leave x.
+  struct TorqueStep {
+    Vec5 ddq = Vec5::Zero();
+    Vec2 stance_force = Vec2::Zero();
+    Vec10 d1 = Vec10::Zero(), d2 = Vec10::Zero(), d3 = Vec10::Zero();
+    Status status = Status::kOk;  ///< kNotPositiveDefinite if M cannot be factored
+  };
+  TorqueStep torque_step(const Vec5& q, const Vec5& dq, const Vec4& u_before,
+                         const Vec4& u_after) const noexcept;
 
   // ---- impact ----------------------------------------------------------------------------
   /// Rigid impact of the swing foot at (q, dq): the striking foot sticks, the old stance foot is
@@ -165,8 +173,10 @@ class Model {
   static Vec5 ldlt_solve(const Ldlt& f, const Vec5& b) noexcept;
   /// ddq from M ddq = B u - h at trig(q) = t; f receives the factorization of M.
   Status forward_dynamics_at(const Trig& t, const Vec5& dq, const Vec4& u, Vec5& ddq, Ldlt& f) const noexcept;
-  /// The terms of (dM/dt) ddq + dh/dt that are linear in ddq (model.cpp), from Sd, A dq, A ddq.
+  /// The terms of (dM/dt) ddq + dh/dt linear in ddq, from Sd, A dq, A ddq, and the others, from
+  /// t and A dq (model.cpp).
   static Vec5 rate_terms_linear_in_ddq(const Mat5& Sd, const Vec5& dphi, const Vec5& ddphi) noexcept;
+  Vec5 rate_terms_free_of_ddq(const Trig& t, const Vec5& dphi) const noexcept;
 
   Parameters params_;
   Mat5 A_;        // phi = A q

@@ -111,7 +111,8 @@ class Simulator {
   void record() noexcept;
   void end(Outcome o, std::string reason) noexcept;
   bool plant_rate(const Vec10& x, const Vec4& u, Vec10& dx) noexcept;  // dx = f(x, u + disturbance)
-  bool check_contact(Vec5& ddq) noexcept;  // stance force admissible, step not too long; ddq out
+  bool check_contact() noexcept;           // contact_admissible at the current state and torque
+  bool contact_admissible(const Vec2& stance_force) noexcept;  // no pulling, friction, step length
   bool absorb_torque_jump(const Vec4& u_before) noexcept;
   void handle_root(const int* which) noexcept;
   void apply_impact() noexcept;
