@@ -372,6 +372,37 @@ TEST(Simulator, CarryingTheHistoryAcrossInstantsAgreesWithRestarting) {
   }
 }
 
+TEST(Simulator, CarryingTheHistoryAgreesWithRestartingUnderModelErrorAndPushes) {
+  // The controller's model 40 % off the plant's, and a push held for 50 ms in the second step
+  // (the disturbance changes restart CVODE): the offset only sees the controller's torque jumps,
+  // so the two set-ups must still integrate the same walk.
+  const Model plant(gait().parameters.perturbed(0.4, 1));
+  const Vec4 push = (Vec4() << 15.0, -10.0, 5.0, 0.0).finished();
+  auto walk = [&](bool restart, double tol) {
+    IdaPbc c(model(), gait());
+    SimulationOptions opt;
+    opt.steps = 3;
+    opt.record = false;
+    opt.restart_at_samples = restart;
+    opt.rtol = opt.atol = tol;
+    auto sim = std::make_unique<Simulator>(plant, c, opt);
+    const auto [q0, dq0] = off_orbit();
+    sim->reset(q0, dq0);
+    sim->advance_to(0.7);
+    sim->set_disturbance(push);
+    sim->advance_to(0.75);
+    sim->set_disturbance(Vec4::Zero());
+    sim->run();
+    EXPECT_EQ(sim->outcome(), Outcome::kCompleted) << sim->reason();
+    return sim;
+  };
+  const auto reference = walk(true, 1e-12), restarted = walk(true, 1e-8), carried = walk(false, 1e-8);
+  const double e_carried = impact_difference(*carried, *reference);
+  EXPECT_LT(e_carried, 1e-6);  // measured 5.1e-8, restarted 2.0e-6
+  EXPECT_LT(e_carried, impact_difference(*restarted, *reference));
+  EXPECT_EQ(carried->solver_restarts(), 1 + 2 + 2) << "the start, the two impacts before the last, the push on and off";
+}
+
 TEST(Simulator, StopsAfterTheRequestedStepsWithCompleted) {
   for (int steps : {1, 3}) {
     SimulationOptions opt;
