@@ -18,8 +18,9 @@ target_link_libraries(bipedpbc_tests PRIVATE bipedpbc::bipedpbc GTest::gtest_mai
                                              SUNDIALS::nvecserial_shared)
 target_compile_options(bipedpbc_tests PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
 # One ctest test per TEST(); each runs in its own process, so an Eigen malloc-guard abort
-# fails only that test.
-gtest_discover_tests(bipedpbc_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+# fails only that test. The slowest, the tolerance scan of the simulator, takes 0.5 s in Release
+# and 60 s in a Debug build.
+gtest_discover_tests(bipedpbc_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 180)
 
 # find_package(bipedpbc) from a clean prefix: install the cpp component of this build tree,
 # then configure, build and run examples/cpp with the same generator and compiler.

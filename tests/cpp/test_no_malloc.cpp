@@ -249,6 +249,28 @@ TEST(NoMalloc, IoLinearizationCompute) {
 
 TEST(NoMalloc, OdeSolverAdams) { expect_ode_rounds_allocate_nothing(OdeOptions::Method::kAdams); }
 
+// The hybrid simulation between reset() and the end of the run: samples with the hold offset,
+// restarts at samples, the record (reserved by reset()) and an impact. Only ending the run
+// writes a reason string, so the window stops before that.
+void expect_walking_allocates_nothing(bool restart_at_samples) {
+  IdaPbc c(model(), shipped_gait());
+  SimulationOptions opt;
+  opt.steps = 3;
+  opt.restart_at_samples = restart_at_samples;
+  Simulator sim(model(), c, opt);
+  const ZeroDynamics zd(model(), shipped_gait());
+  const GaitSample start = zd.sample_at(shipped_gait().theta_plus);
+  sim.reset(start.q, start.dq);
+  Outcome o = Outcome::kSolverFailure;
+  const long n = allocations_in([&] { o = sim.advance_to(0.8); });  // past the first impact
+  EXPECT_EQ(n, 0) << "restart_at_samples " << restart_at_samples;
+  EXPECT_EQ(o, Outcome::kRunning) << sim.reason();
+  EXPECT_EQ(sim.steps_completed(), 1);
+}
+
+TEST(NoMalloc, SimulatorHoldCarried) { expect_walking_allocates_nothing(false); }
+TEST(NoMalloc, SimulatorHoldRestarted) { expect_walking_allocates_nothing(true); }
+
 // Disabled: fails with SUNDIALS 6.4. CVODE's internal difference-quotient Jacobian
 // (cvLsDenseDQJac) clones N_Vector wrappers at every Jacobian evaluation (6 mallocs per round),
 // and the first step allocates the saved Jacobian. Enable once OdeSolver supplies its own
