@@ -92,6 +92,7 @@ class SimulationResult:
     solver_flag: int = 0
     solver_steps: int = 0
     rhs_evaluations: int = 0
+    solver_restarts: int = 0
     wall_time: float = 0.0
     settings: dict = field(default_factory=dict)
 
@@ -103,7 +104,7 @@ class SimulationResult:
             "steps": [{k: s[k] for k in ("index", "period", "length", "lyapunov_at_impact", "lyapunov_before_impact",
                                         "t_impact", "impulse", "liftoff_velocity")} for s in self.steps],
             "solver": {"flag": self.solver_flag, "steps": self.solver_steps, "rhs_evaluations": self.rhs_evaluations,
-                       "wall_time_s": self.wall_time},
+                       "restarts": self.solver_restarts, "wall_time_s": self.wall_time},
             "settings": self.settings,
         }
 
@@ -154,7 +155,7 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
         status=sim.outcome.name, reason=sim.reason, controller=controller.name,
         t=tr["t"], q=tr["q"], dq=tr["dq"], u=tr["u"], step=tr["step"], lyapunov=tr["lyapunov"], hip_x=tr["hip_x"],
         steps=records, solver_flag=sim.solver_flag, solver_steps=sim.solver_steps,
-        rhs_evaluations=sim.rhs_evaluations, wall_time=wall,
+        rhs_evaluations=sim.rhs_evaluations, solver_restarts=sim.solver_restarts, wall_time=wall,
         settings={"steps": steps, "control_period": control_period, "rtol": rtol, "atol": atol,
                   "enforce_friction": enforce_friction, "friction": friction, "unilateral_contact": unilateral_contact,
                   "restart_at_samples": restart_at_samples,

@@ -616,6 +616,10 @@ def test_restart_at_samples_integrates_the_same_walk(model, gait, start):
         assert a["t_impact"] == pytest.approx(b["t_impact"], abs=1e-5)
     intervals = carried.t[-1] / 1e-3
     assert carried.solver_steps < 1.5 * intervals < restarted.solver_steps / 3
+    # CVODE restarts: the start and the first impact, against one per sample as well.
+    assert carried.solver_restarts == 2
+    assert restarted.solver_restarts > intervals
+    assert carried.summary()["solver"]["restarts"] == 2
 
 
 def test_saved_files_hold_design_keys(tmp_path, model, gait, start):
