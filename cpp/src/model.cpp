@@ -9,6 +9,8 @@
 // `#pragma GCC unroll` (honoured by GCC and Clang), which roughly halves their cost.
 #include "bipedpbc/model.hpp"
 
+#include <algorithm>
+
 #include <Eigen/LU>
 #include <cassert>
 #include <cmath>
@@ -466,8 +468,14 @@ Model::TorqueStep Model::torque_step(const Vec5& q, const Vec5& dq, const Vec4& 
   const Vec5 d_dddq = -ldlt_solve(f, rate_terms_linear_in_ddq(sine_weights(t), angles(dq), angles(d_ddq)));
   // Jump of d/dt dddq: [j(q', v+, u_after) - j(q', v-, u_before) - d_dddq] / h, with q' = q + h dq
   // and v+- = dq + h ddq+- (both motions leave (q, dq) with the same dq); one factorization at q'.
-  const double h = 1.5e-8 * (1.0 + std::sqrt(q.squaredNorm() + dq.squaredNorm())) /
-                   std::sqrt(dq.squaredNorm() + r.ddq.squaredNorm());
+  // h moves x by ~sqrt(eps) (1 + |x|) along the faster of the two motions. Both are at rest only
+  // at rest with du = 0, when nothing jumps.
+  const Vec5 ddq_before = r.ddq - d_ddq;
+  const double speed = std::sqrt(dq.squaredNorm() + std::max(r.ddq.squaredNorm(), ddq_before.squaredNorm()));
+  r.d1 << Vec5::Zero(), d_ddq;
+  r.d2 << d_ddq, d_dddq;
+  if (speed == 0.0) return r;
+  const double h = 1.5e-8 * (1.0 + std::sqrt(q.squaredNorm() + dq.squaredNorm())) / speed;
   const Trig th = trig(q + h * dq);
   Ldlt fh;
   if (!ldlt(mass_matrix_at(th), fh)) {
@@ -482,10 +490,7 @@ Model::TorqueStep Model::torque_step(const Vec5& q, const Vec5& dq, const Vec4& 
     return Vec5(-ldlt_solve(fh, rate_terms_linear_in_ddq(Sdh, vphi, angles(ldlt_solve(fh, rhs))) +
                                     rate_terms_free_of_ddq(th, vphi)));
   };
-  const Vec5 d_ddddq =
-      (jerk_h(dq + h * r.ddq, u_after) - jerk_h(dq + h * (r.ddq - d_ddq), u_before) - d_dddq) / h;
-  r.d1 << Vec5::Zero(), d_ddq;
-  r.d2 << d_ddq, d_dddq;
+  const Vec5 d_ddddq = (jerk_h(dq + h * r.ddq, u_after) - jerk_h(dq + h * ddq_before, u_before) - d_dddq) / h;
   r.d3 << d_dddq, d_ddddq;
   if (!r.d3.allFinite() || !r.d2.allFinite()) r.status = Status::kNotFinite;
   return r;

@@ -210,7 +210,7 @@ bool Simulator::contact_admissible(const Vec2& F) noexcept {
 bool Simulator::absorb_torque_jump(const Vec4& u_before) noexcept {
   const Model::TorqueStep j = plant_.torque_step(q_, dq_, u_before + disturbance_, u_ + disturbance_);
   if (j.status != Status::kOk) {
-    end(Outcome::kSolverFailure, "plant mass matrix not positive definite");
+    end(Outcome::kSolverFailure, std::string("plant dynamics at the torque step: ") + to_string(j.status));
     return false;
   }
   if (!contact_admissible(j.stance_force)) return false;
