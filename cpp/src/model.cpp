@@ -468,13 +468,15 @@ Model::TorqueStep Model::torque_step(const Vec5& q, const Vec5& dq, const Vec4& 
   const Vec5 d_dddq = -ldlt_solve(f, rate_terms_linear_in_ddq(sine_weights(t), angles(dq), angles(d_ddq)));
   // Jump of d/dt dddq: [j(q', v+, u_after) - j(q', v-, u_before) - d_dddq] / h, with q' = q + h dq
   // and v+- = dq + h ddq+- (both motions leave (q, dq) with the same dq); one factorization at q'.
-  // h moves x by ~sqrt(eps) (1 + |x|) along the faster of the two motions. Both are at rest only
-  // at rest with du = 0, when nothing jumps.
+  // h moves x by ~sqrt(eps) (1 + |x|) along the faster of the two motions. Both are (nearly) at
+  // rest only at rest with du (nearly) 0: all jumps are then below 1e-100 (|d_ddq| <= speed), and
+  // d3 keeps d_dddq on the positions and 0 on the velocities rather than an overflowing h.
   const Vec5 ddq_before = r.ddq - d_ddq;
   const double speed = std::sqrt(dq.squaredNorm() + std::max(r.ddq.squaredNorm(), ddq_before.squaredNorm()));
   r.d1 << Vec5::Zero(), d_ddq;
   r.d2 << d_ddq, d_dddq;
-  if (speed == 0.0) return r;
+  r.d3 << d_dddq, Vec5::Zero();
+  if (speed < 1e-100) return r;
   const double h = 1.5e-8 * (1.0 + std::sqrt(q.squaredNorm() + dq.squaredNorm())) / speed;
   const Trig th = trig(q + h * dq);
   Ldlt fh;

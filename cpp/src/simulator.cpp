@@ -214,8 +214,9 @@ bool Simulator::absorb_torque_jump(const Vec4& u_before) noexcept {
     return false;
   }
   if (!contact_admissible(j.stance_force)) return false;
-  // x = y + offset loses eps |offset| of x: restart before that reaches 1 % of atol.
-  if (std::numeric_limits<double>::epsilon() * offset_.value(t_).cwiseAbs().maxCoeff() > 1e-2 * opt_.atol) {
+  // x = y + offset loses about eps (|c0| + s |c1| + s^2 |c2| + s^3 |c3|) of x to rounding:
+  // restart before that reaches 1 % of atol.
+  if (std::numeric_limits<double>::epsilon() * offset_.rounding_scale(t_) > 1e-2 * opt_.atol) {
     need_reset_ = true;
     return true;
   }

@@ -132,6 +132,39 @@ TEST(Model, TorqueStepJumpsMatchTheTwoMotionsThatLeaveTheState) {
   }
 }
 
+TEST(Model, TorqueStepFromRestIsFinite) {
+  // At rest, balanced (centre of mass over the stance foot) and held by the gravity torques, the
+  // motion after the step stays at rest (ddq = 0): the difference step must come from the motion
+  // before it, or it overflows. The reference is the central difference of the tests above.
+  const Model model;
+  Vec5 q = (Vec5() << 0.3, -0.2, 0.4, 0.6, 0.1).finished();
+  for (int i = 0; i < 20; ++i) q[4] -= model.center_of_mass(q).x() / model.center_of_mass(q).y();
+  ASSERT_LT(std::abs(model.center_of_mass(q).x()), 1e-15);
+  const Vec5 dq = Vec5::Zero();
+  const Vec4 u_after = model.gravity_vector(q).head<4>(), u_before = u_after + Vec4(6, -3, 2, 1);
+  const Model::TorqueStep step = model.torque_step(q, dq, u_before, u_after);
+  ASSERT_EQ(step.status, Status::kOk);
+  EXPECT_LT(step.ddq.norm(), 1e-12);
+  Vec5 a_before, j_before, a_after, j_after;
+  ASSERT_EQ(model.jerk(q, dq, u_before, a_before, j_before), Status::kOk);
+  ASSERT_EQ(model.jerk(q, dq, u_after, a_after, j_after), Status::kOk);
+  const Vec5 rate_before = derivative(
+      [&](double s) {
+        Vec5 aa, jj;
+        EXPECT_EQ(model.jerk(q + s * dq, dq + s * a_before, u_before, aa, jj), Status::kOk);
+        return jj;
+      },
+      2e-6);
+  Vec10 d3;
+  d3 << j_after - j_before, -rate_before;  // the motion after the step does not move
+  EXPECT_LT(error(step.d3, d3), 1e-5);
+  EXPECT_GT(step.d3.norm(), 1.0);
+  // No step at all: nothing jumps, and nothing is divided by zero.
+  const Model::TorqueStep none = model.torque_step(q, dq, u_after, u_after);
+  ASSERT_EQ(none.status, Status::kOk);
+  EXPECT_LT(none.d1.norm() + none.d2.norm() + none.d3.norm(), 1e-12);
+}
+
 TEST(Model, ForwardDynamicsWithTheStanceForceIsBothCallsInOne) {
   const Model model;
   Random rng;

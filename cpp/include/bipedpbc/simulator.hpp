@@ -11,6 +11,7 @@
 // foot (x > 0) is an impact; a hit behind it is a fall (the foot scuffs the ground). The
 // controller is also sampled right after each impact, since relabelling changes which joint each
 // torque drives.
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -136,6 +137,10 @@ class Simulator {
     double t0 = 0.0;
     Vec10 value(double t) const noexcept { const double s = t - t0; return c0 + s * (c1 + s * (c2 + s * c3)); }
     Vec10 rate(double t) const noexcept { const double s = t - t0; return c1 + s * (2 * c2 + (3 * s) * c3); }
+    double rounding_scale(double t) const noexcept {  // largest sum of the terms' sizes in value(t)
+      const double s = std::abs(t - t0);
+      return (c0.cwiseAbs() + s * (c1.cwiseAbs() + s * (c2.cwiseAbs() + s * c3.cwiseAbs()))).maxCoeff();
+    }
   } offset_;
   Outcome outcome_ = Outcome::kRunning;
   std::string reason_;
