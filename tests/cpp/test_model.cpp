@@ -125,8 +125,8 @@ TEST(Model, TorqueStepJumpsMatchTheTwoMotionsThatLeaveTheState) {
     d3 << j_after - j_before, jerk_rate(u_after, a_after) - jerk_rate(u_before, a_before);
     // torque_step differences forward with a step of ~sqrt(eps): its truncation error reaches
     // 3.6e-6 relative for these fast random states (this central difference agrees with itself
-    // at a quarter of its step to 1e-8). In the simulator that is 3.6e-6 of a correction that
-    // is itself at the tolerance.
+    // at a quarter of its step to 1e-8). Its rounding error, ~eps |jerk| / h, does not shrink
+    // with du: ~1e-3 in D3, which over a 1 ms interval moves the offset by ~1e-13.
     EXPECT_LT(error(step.d3, d3), 1e-5);
     EXPECT_GT(step.d3.tail<5>().norm(), 1.0);  // a meaningful scale for the comparison
   }
