@@ -354,10 +354,10 @@ TEST(Simulator, CarryingTheHistoryAcrossInstantsAgreesWithRestarting) {
     const double e_restarted = impact_difference(*restarted.sim, *reference.sim);
     const double e_carried = impact_difference(*carried.sim, *reference.sim);
     const double intervals = carried.sim->time() / opt.control_period;
-    // Measured at 1e-7, 1e-8, 1e-9, 1e-10, 1e-12: impacts 8.2e-8, 2.6e-8, 4.1e-8, 2.2e-9, 6.2e-11
+    // Measured at 1e-7, 1e-8, 1e-9, 1e-10, 1e-12: impacts 8.2e-8, 2.6e-8, 4.0e-8, 2.2e-9, 5.2e-11
     // carried, 5.7e-5, 5.7e-6, 4.8e-7, 1.1e-7, 1.6e-9 restarted; first step 3.1e-6, 3.9e-7,
-    // 1.9e-7, 9.7e-9, 3.0e-10 carried, 7.1e-5, 7.1e-6, 8.2e-7, 2.3e-7, 3.5e-9 restarted; CVODE
-    // steps per interval 1.02 to 1.06 (2.40 at 1e-12) carried, 5.3 to 13.1 restarted.
+    // 1.9e-7, 9.7e-9, 4.4e-10 carried, 7.1e-5, 7.1e-6, 8.2e-7, 2.3e-7, 3.5e-9 restarted; CVODE
+    // steps per interval 1.02 to 1.05 (2.40 at 1e-12) carried, 5.3 to 13.1 restarted.
     EXPECT_LT(e_carried, 100 * tol) << "tol " << tol;
     EXPECT_LT(e_carried, e_restarted) << "tol " << tol;
     EXPECT_LT(first_step_difference(carried.tr(), reference.tr()),
