@@ -407,10 +407,14 @@ Status Model::forward_dynamics(const Vec5& q, const Vec5& dq, const Vec4& u, Vec
 Status Model::forward_dynamics_at(const Trig& t, const Vec5& dq, const Vec4& u, Vec5& ddq,
                                   Ldlt& f) const noexcept {
   if (!ldlt(mass_matrix_at(t), f)) return Status::kNotPositiveDefinite;
+  ddq = acceleration_at(t, f, dq, u);
+  return ddq.allFinite() ? Status::kOk : Status::kNotFinite;
+}
+
+Vec5 Model::acceleration_at(const Trig& t, const Ldlt& f, const Vec5& dq, const Vec4& u) const noexcept {
   Vec5 rhs = -bias_forces_at(t, dq);
   rhs.head<4>() += u;
-  ddq = ldlt_solve(f, rhs);
-  return ddq.allFinite() ? Status::kOk : Status::kNotFinite;
+  return ldlt_solve(f, rhs);
 }
 
 // The time derivative of M ddq + h = B u with u held is M dddq + (dM/dt) ddq + dh/dt = 0. In
@@ -443,13 +447,17 @@ Vec5 Model::rate_terms_free_of_ddq(const Trig& t, const Vec5& dphi) const noexce
   return angles_transpose(r);
 }
 
+Vec5 Model::jerk_at(const Trig& t, const Ldlt& f, const Mat5& Sd, const Vec5& dq, const Vec5& ddq) const noexcept {
+  const Vec5 dphi = angles(dq);
+  return -ldlt_solve(f, rate_terms_linear_in_ddq(Sd, dphi, angles(ddq)) + rate_terms_free_of_ddq(t, dphi));
+}
+
 Status Model::jerk(const Vec5& q, const Vec5& dq, const Vec4& u, Vec5& ddq, Vec5& dddq) const noexcept {
   const Trig t = trig(q);
   Ldlt f;
   const Status s = forward_dynamics_at(t, dq, u, ddq, f);
   if (s == Status::kNotPositiveDefinite) return s;
-  const Vec5 dphi = angles(dq);
-  dddq = -ldlt_solve(f, rate_terms_linear_in_ddq(sine_weights(t), dphi, angles(ddq)) + rate_terms_free_of_ddq(t, dphi));
+  dddq = jerk_at(t, f, sine_weights(t), dq, ddq);
   return s == Status::kOk && dddq.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 
@@ -485,13 +493,7 @@ Model::TorqueStep Model::torque_step(const Vec5& q, const Vec5& dq, const Vec4& 
     return r;
   }
   const Mat5 Sdh = sine_weights(th);
-  auto jerk_h = [&](const Vec5& v, const Vec4& u) {
-    Vec5 rhs = -bias_forces_at(th, v);
-    rhs.head<4>() += u;
-    const Vec5 vphi = angles(v);
-    return Vec5(-ldlt_solve(fh, rate_terms_linear_in_ddq(Sdh, vphi, angles(ldlt_solve(fh, rhs))) +
-                                    rate_terms_free_of_ddq(th, vphi)));
-  };
+  auto jerk_h = [&](const Vec5& v, const Vec4& u) { return jerk_at(th, fh, Sdh, v, acceleration_at(th, fh, v, u)); };
   const Vec5 d_ddddq = (jerk_h(dq + h * r.ddq, u_after) - jerk_h(dq + h * ddq_before, u_before) - d_dddq) / h;
   r.d3 << d_dddq, d_ddddq;
   if (!r.d3.allFinite() || !r.d2.allFinite()) r.status = Status::kNotFinite;

@@ -173,6 +173,9 @@ class Model {
   static Vec5 ldlt_solve(const Ldlt& f, const Vec5& b) noexcept;
   /// ddq from M ddq = B u - h at trig(q) = t; f receives the factorization of M.
   Status forward_dynamics_at(const Trig& t, const Vec5& dq, const Vec4& u, Vec5& ddq, Ldlt& f) const noexcept;
+  /// The same with M already factored (f), and the jerk from t, f, Sd = sine_weights(t), dq, ddq.
+  Vec5 acceleration_at(const Trig& t, const Ldlt& f, const Vec5& dq, const Vec4& u) const noexcept;
+  Vec5 jerk_at(const Trig& t, const Ldlt& f, const Mat5& Sd, const Vec5& dq, const Vec5& ddq) const noexcept;
   /// The terms of (dM/dt) ddq + dh/dt linear in ddq, from Sd, A dq, A ddq, and the others, from
   /// t and A dq (model.cpp).
   static Vec5 rate_terms_linear_in_ddq(const Mat5& Sd, const Vec5& dphi, const Vec5& ddphi) noexcept;
