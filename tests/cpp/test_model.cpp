@@ -66,6 +66,20 @@ TEST(Model, MdotMinusTwoCIsSkewAndCdqIsTheCoriolisVector) {
   }
 }
 
+// d/dt along the motion that leaves (q, dq) with acceleration a under u held: of ddq, or of the
+// jerk. Central differences with h = 2e-6: the accelerations of the random states below change
+// fast, and at the default 1e-5 the h^2 truncation reaches 1e-7 relative.
+Vec5 rate_along_motion(const Model& model, const Vec5& q, const Vec5& dq, const Vec5& a, const Vec4& u,
+                       bool of_jerk) {
+  return derivative(
+      [&](double s) {
+        Vec5 ddq, dddq;
+        EXPECT_EQ(model.jerk(q + s * dq, dq + s * a, u, ddq, dddq), Status::kOk);
+        return of_jerk ? dddq : ddq;
+      },
+      2e-6);
+}
+
 TEST(Model, JerkMatchesFiniteDifferencesAlongTheFlow) {
   const Model model;
   Random rng;
@@ -76,16 +90,7 @@ TEST(Model, JerkMatchesFiniteDifferencesAlongTheFlow) {
     ASSERT_EQ(model.jerk(q, dq, u, ddq, dddq), Status::kOk);
     ASSERT_EQ(model.forward_dynamics(q, dq, u, a), Status::kOk);
     EXPECT_EQ(ddq, a);
-    // h = 2e-6: the accelerations of these random states change fast, and at the default
-    // 1e-5 the h^2 truncation of the central difference reaches 1e-7 relative.
-    const Vec5 fd = derivative(
-        [&](double s) {
-          Vec5 v;
-          EXPECT_EQ(model.forward_dynamics(q + s * dq, dq + s * a, u, v), Status::kOk);
-          return v;
-        },
-        2e-6);
-    EXPECT_LT(error(dddq, fd), kFdTol);
+    EXPECT_LT(error(dddq, rate_along_motion(model, q, dq, a, u, false)), kFdTol);
   }
 }
 
@@ -112,17 +117,9 @@ TEST(Model, TorqueStepJumpsMatchTheTwoMotionsThatLeaveTheState) {
     d2 << a_after - a_before, j_after - j_before;
     EXPECT_LT(error(step.d1, d1), 1e-12);
     EXPECT_LT(error(step.d2, d2), 1e-12);
-    auto jerk_rate = [&](const Vec4& u, const Vec5& a) {
-      return Vec5(derivative(
-          [&](double s) {
-            Vec5 aa, jj;
-            EXPECT_EQ(model.jerk(q + s * dq, dq + s * a, u, aa, jj), Status::kOk);
-            return jj;
-          },
-          2e-6));
-    };
     Vec10 d3;
-    d3 << j_after - j_before, jerk_rate(u_after, a_after) - jerk_rate(u_before, a_before);
+    d3 << j_after - j_before, rate_along_motion(model, q, dq, a_after, u_after, true) -
+                                  rate_along_motion(model, q, dq, a_before, u_before, true);
     // torque_step differences forward with a step of ~sqrt(eps): its truncation error reaches
     // 3.6e-6 relative for these fast random states (this central difference agrees with itself
     // at a quarter of its step to 1e-8). Its rounding error, ~eps |jerk| / h, does not shrink
@@ -135,7 +132,7 @@ TEST(Model, TorqueStepJumpsMatchTheTwoMotionsThatLeaveTheState) {
 TEST(Model, TorqueStepFromRestIsFinite) {
   // At rest, balanced (centre of mass over the stance foot) and held by the gravity torques, the
   // motion after the step stays at rest (ddq = 0): the difference step must come from the motion
-  // before it, or it overflows. The reference is the central difference of the tests above.
+  // before it, or it overflows.
   const Model model;
   Vec5 q = (Vec5() << 0.3, -0.2, 0.4, 0.6, 0.1).finished();
   for (int i = 0; i < 20; ++i) q[4] -= model.center_of_mass(q).x() / model.center_of_mass(q).y();
@@ -148,15 +145,9 @@ TEST(Model, TorqueStepFromRestIsFinite) {
   Vec5 a_before, j_before, a_after, j_after;
   ASSERT_EQ(model.jerk(q, dq, u_before, a_before, j_before), Status::kOk);
   ASSERT_EQ(model.jerk(q, dq, u_after, a_after, j_after), Status::kOk);
-  const Vec5 rate_before = derivative(
-      [&](double s) {
-        Vec5 aa, jj;
-        EXPECT_EQ(model.jerk(q + s * dq, dq + s * a_before, u_before, aa, jj), Status::kOk);
-        return jj;
-      },
-      2e-6);
   Vec10 d3;
-  d3 << j_after - j_before, -rate_before;  // the motion after the step does not move
+  d3 << j_after - j_before, rate_along_motion(model, q, dq, a_after, u_after, true) -
+                                rate_along_motion(model, q, dq, a_before, u_before, true);
   EXPECT_LT(error(step.d3, d3), 1e-5);
   EXPECT_GT(step.d3.norm(), 1.0);
   // No step at all: nothing jumps, and nothing is divided by zero.
