@@ -36,7 +36,8 @@ add_library(bipedpbc STATIC
   cpp/src/zero_dynamics.cpp
   cpp/src/controllers.cpp
   cpp/src/simulator.cpp
-  cpp/src/tuning.cpp
+  cpp/src/setup.cpp
+  cpp/src/errors.cpp
 )
 add_library(bipedpbc::bipedpbc ALIAS bipedpbc)
 target_include_directories(bipedpbc PUBLIC

@@ -37,10 +37,11 @@ using bench::g_sink;
 using bench::load_average;
 
 constexpr int kStates = 64;  // power of two: the ring index is i & (kStates - 1)
+constexpr int kMatQSize = kDof * kDof;
 
 struct Inputs {
-  std::vector<Vec5> q, dq, p;
-  std::vector<Vec4> u;
+  std::vector<VecQ> q, dq, p;
+  std::vector<VecU> u;
 };
 
 Inputs make_inputs(const Model& model) {
@@ -48,17 +49,22 @@ Inputs make_inputs(const Model& model) {
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   Inputs in;
   for (int k = 0; k < kStates; ++k) {
-    Vec5 q, dq;
-    Vec4 u;
+    VecQ q, dq;
+    VecU u;
     // Around a walking posture: hips +-0.6 rad, knees bent 0..0.8 rad, torso +-0.3 rad.
     q << 0.6 * unit(rng), 0.6 * unit(rng), 0.4 + 0.4 * unit(rng), 0.4 + 0.4 * unit(rng),
         0.3 * unit(rng);
-    for (int j = 0; j < 5; ++j) dq[j] = 2.0 * unit(rng);
-    for (int j = 0; j < 4; ++j) u[j] = 50.0 * unit(rng);
+    for (int j = 0; j < kDof; ++j) dq[j] = 2.0 * unit(rng);
+    for (int j = 0; j < kActuated; ++j) u[j] = 50.0 * unit(rng);
+    VecQ p;
+    if (momenta(model, q, dq, p) != Status::kOk) {
+      std::fprintf(stderr, "bench_model: momenta failed at input state %d\n", k);
+      std::exit(1);
+    }
     in.q.push_back(q);
     in.dq.push_back(dq);
     in.u.push_back(u);
-    in.p.push_back(momenta(model, q, dq));
+    in.p.push_back(p);
   }
   return in;
 }
@@ -200,54 +206,56 @@ int main(int argc, char** argv) {
   std::vector<Result> results;
   results.push_back(measure("loop overhead (no call)", [&](long i) {
     const int k = static_cast<int>(i & kMask);
-    return in.q[k][k % 5];
+    return in.q[k][k % kDof];
   }, opt));
   results.push_back(measure("Model::mass_matrix", [&](long i) {
     const int k = static_cast<int>(i & kMask);
-    const Mat5 M = model.mass_matrix(in.q[k]);
-    return M.data()[k % 25];
+    const MatQ M = model.mass_matrix(in.q[k]);
+    return M.data()[k % kMatQSize];
   }, opt));
   results.push_back(measure("  Model::coriolis_vector", [&](long i) {
     const int k = static_cast<int>(i & kMask);
-    return model.coriolis_vector(in.q[k], in.dq[k])[k % 5];
+    return model.coriolis_vector(in.q[k], in.dq[k])[k % kDof];
   }, opt));
   results.push_back(measure("  Model::gravity_vector", [&](long i) {
     const int k = static_cast<int>(i & kMask);
-    return model.gravity_vector(in.q[k])[k % 5];
+    return model.gravity_vector(in.q[k])[k % kDof];
   }, opt));
   results.push_back(measure("Model::forward_dynamics", [&](long i) {
     const int k = static_cast<int>(i & kMask);
-    Vec5 ddq;
+    VecQ ddq;
     const Status s = model.forward_dynamics(in.q[k], in.dq[k], in.u[k], ddq);
-    return ddq[k % 5] + static_cast<int>(s);
+    return ddq[k % kDof] + static_cast<int>(s);
   }, opt, 300.0));
   results.push_back(measure("bipedpbc::cholesky_factor", [&](long i) {
     const int k = static_cast<int>(i & kMask);
-    Mat5 T;
+    MatQ T;
     const Status s = cholesky_factor(model, in.q[k], T);
-    return T.data()[k % 25] + static_cast<int>(s);
+    return T.data()[k % kMatQSize] + static_cast<int>(s);
   }, opt));
   results.push_back(measure("  Model::mass_matrix_partials", [&](long i) {
     const int k = static_cast<int>(i & kMask);
-    std::array<Mat5, 4> dM;
+    std::array<MatQ, kActuated> dM;
     model.mass_matrix_partials(in.q[k], dM);
-    return dM[k % 4].data()[k % 25];
+    return dM[k % kActuated].data()[k % kMatQSize];
   }, opt));
   results.push_back(measure("bipedpbc::ph_form (T, dT, S)", [&](long i) {
     const int k = static_cast<int>(i & kMask);
-    const PhForm f = ph_form(model, in.q[k], in.p[k]);
-    return f.S.data()[k % 25] + f.dT[k % 4].data()[k % 25] + static_cast<int>(f.status);
+    PhForm f;
+    const Status s = ph_form(model, in.q[k], in.p[k], f);
+    return f.S.data()[k % kMatQSize] + f.dT[k % kActuated].data()[k % kMatQSize] + static_cast<int>(s);
   }, opt, 1000.0));
   results.push_back(measure("  bipedpbc::ph_dynamics", [&](long i) {
     const int k = static_cast<int>(i & kMask);
-    Vec5 dq, dp;
+    VecQ dq, dp;
     const Status s = ph_dynamics(model, in.q[k], in.p[k], in.u[k], dq, dp);
-    return dq[k % 5] + dp[k % 5] + static_cast<int>(s);
+    return dq[k % kDof] + dp[k % kDof] + static_cast<int>(s);
   }, opt));
   results.push_back(measure("Model::impact", [&](long i) {
     const int k = static_cast<int>(i & kMask);
-    const ImpactResult r = model.impact(in.q[k], in.dq[k]);
-    return r.dq_plus[k % 5] + r.impulse[k % 2] + static_cast<int>(r.status);
+    ImpactResult r;
+    const Status s = model.impact(in.q[k], in.dq[k], r);
+    return r.dq_plus[k % kDof] + r.impulse[k % 2] + static_cast<int>(s);
   }, opt));
 
   std::printf("%-32s %10s %10s %10s %10s\n", "function", "median ns", "min ns", "max ns", "target");

@@ -1,6 +1,7 @@
 // The closed loop in C++: one control step of each controller (ns per call) and the 20-step
-// walk of case study I (IDA-PBC, nominal RABBIT, the shipped gait, the off-orbit start of
-// python/bipedpbc/simulation.py, 1 ms hold, record off), wall time per run.
+// walk of case study I (IDA-PBC, nominal RABBIT, the shipped gait, the documented off-orbit start
+// off_orbit_state of setup.hpp, 1 ms hold, record off), wall time per run. The controllers have
+// the registry's default gains.
 //
 // Method: controllers as in bench_model (a ring of 64 states, here taken along a simulated walk,
 // the median over batches of about 2 ms). Simulations: the same Simulator is reset and run
@@ -16,6 +17,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
@@ -42,15 +44,15 @@ double median(std::vector<double> v) {
 }
 
 // ns per call of a controller over a ring of states; median of 51 batches of ~2 ms.
-double controller_ns(Controller& c, const std::vector<Vec5>& q, const std::vector<Vec5>& dq) {
+double controller_ns(const Controller& c, const std::vector<VecQ>& q, const std::vector<VecQ>& dq) {
   const size_t n = q.size();
   auto batch = [&](long reps) {
-    Vec4 u;
+    ControlOutput out;
     double acc = 0;
     const auto t0 = Clock::now();
     for (long i = 0; i < reps; ++i) {
-      c.compute(q[i % n], dq[i % n], u);
-      acc += u[i & 3];
+      c.compute(q[i % n], dq[i % n], out);
+      acc += out.u[i % kActuated];
     }
     const double s = seconds_since(t0);
     g_sink = g_sink + acc;
@@ -71,8 +73,8 @@ struct SimResult {
   std::string outcome;
 };
 
-SimResult time_simulation(const char* name, const Model& plant, Controller& c, SimulationOptions opt,
-                          const Vec5& q0, const Vec5& dq0, int runs) {
+SimResult time_simulation(const char* name, const Model& plant, const Controller& c, SimulationOptions opt,
+                          const VecQ& q0, const VecQ& dq0, int runs) {
   opt.record = false;
   Simulator sim(plant, c, opt);
   std::vector<double> ms;
@@ -121,11 +123,8 @@ int main(int argc, char** argv) {
     return 1;
   }
   const Model model(gait.parameters);
-  const ZeroDynamics zd(model, gait);
-  const GaitSample s = zd.sample_at(gait.theta_plus);
-  Vec5 q0 = s.q;
-  q0.head<4>() += (Vec4() << 0.02, -0.02, 0.03, 0.05).finished();  // simulation.py: Q_OFFSET
-  const Vec5 dq0 = 0.9 * s.dq;                                        // VELOCITY_SCALE
+  const State start = off_orbit_state(model, gait);
+  const VecQ &q0 = start.q, &dq0 = start.dq;
 
   const double load = load_average();
   const unsigned cpus = std::thread::hardware_concurrency();
@@ -136,18 +135,16 @@ int main(int argc, char** argv) {
 #endif
   if (load > 0.5 * cpus) std::printf("WARNING: the machine is busy; check that median and min agree\n");
 
-  IdaPbc ida(model, gait);
-  const Mat4 I = Mat4::Identity();
-  const PdGains g = pbc_gains(gait);
-  PassivityHzd pbc(model, gait, g.Kp, g.Kd);
-  IoLinearization iol(model, gait, kPbcOmega * kPbcOmega * I, 2 * kPbcOmega * I);
+  const std::unique_ptr<Controller> ida = make_controller("ida-pbc", model, gait);
+  const std::unique_ptr<Controller> pbc = make_controller("pbc", model, gait);
+  const std::unique_ptr<Controller> iol = make_controller("io-lin", model, gait);
 
   // States along the first step of the walk, for the controller ring.
-  std::vector<Vec5> ring_q, ring_dq;
+  std::vector<VecQ> ring_q, ring_dq;
   {
     SimulationOptions opt;
     opt.steps = 1;
-    Simulator sim(model, ida, opt);
+    Simulator sim(model, *ida, opt);
     sim.reset(q0, dq0);
     sim.run();
     const Trajectory& tr = sim.trajectory();
@@ -157,9 +154,9 @@ int main(int argc, char** argv) {
     }
   }
   struct Row { const char* name; double ns; double target; };
-  const Row rows[] = {{"IdaPbc::compute", controller_ns(ida, ring_q, ring_dq), 2000},
-                      {"PassivityHzd::compute", controller_ns(pbc, ring_q, ring_dq), 0},
-                      {"IoLinearization::compute", controller_ns(iol, ring_q, ring_dq), 0}};
+  const Row rows[] = {{"IdaPbc::compute", controller_ns(*ida, ring_q, ring_dq), 2000},
+                      {"PassivityHzd::compute", controller_ns(*pbc, ring_q, ring_dq), 0},
+                      {"IoLinearization::compute", controller_ns(*iol, ring_q, ring_dq), 0}};
   std::printf("\n%-28s %10s %10s\n", "controller step", "ns/call", "target");
   for (const Row& r : rows)
     std::printf("%-28s %10.0f %10s\n", r.name, r.ns,
@@ -169,9 +166,9 @@ int main(int argc, char** argv) {
   SimulationOptions hold, restart, continuous;
   restart.restart_at_samples = true;
   continuous.control_period = 0.0;
-  const SimResult sims[] = {time_simulation("1 ms hold (default)", model, ida, hold, q0, dq0, runs),
-                            time_simulation("1 ms hold, restart_at_samples", model, ida, restart, q0, dq0, runs),
-                            time_simulation("continuous control", model, ida, continuous, q0, dq0, runs)};
+  const SimResult sims[] = {time_simulation("1 ms hold (default)", model, *ida, hold, q0, dq0, runs),
+                            time_simulation("1 ms hold, restart_at_samples", model, *ida, restart, q0, dq0, runs),
+                            time_simulation("continuous control", model, *ida, continuous, q0, dq0, runs)};
   std::printf("\n20-step walk, IdaPbc, rtol = atol = 1e-8, %d runs (target for the 1 ms hold: <= 50 ms)\n", runs);
   std::printf("%-32s %10s %10s %12s %12s %10s\n", "set-up", "median ms", "min ms", "steps/1ms", "rhs/1ms", "sim s");
   for (const SimResult& r : sims)

@@ -37,15 +37,23 @@ set(FMU_PLATFORM linux64)
 set(FMU_GAIT rabbit_T0.5_S0.4.json)
 set(FMU_GAIT_FILE ${PROJECT_SOURCE_DIR}/python/bipedpbc/data/${FMU_GAIT})
 
-# The GUID changes with the version and with the variable table (the interface).
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/variables.hpp)
-file(SHA1 ${CMAKE_CURRENT_SOURCE_DIR}/src/variables.hpp _variables_sha1)
+# The GUID changes with the version and with the interface: the variable table and the registry
+# of laws (the controller enumeration).
+set(_interface ${CMAKE_CURRENT_SOURCE_DIR}/src/variables.hpp ${PROJECT_SOURCE_DIR}/cpp/src/setup.cpp)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_interface})
+set(_interface_sha1 "")
+foreach(_file IN LISTS _interface)
+  file(SHA1 ${_file} _sha1)
+  string(APPEND _interface_sha1 ${_sha1})
+endforeach()
 string(UUID FMU_GUID NAMESPACE 6ba7b811-9dad-11d1-80b4-00c04fd430c8
-       NAME "bipedpbc/BipedWalker/${PROJECT_VERSION}/${_variables_sha1}" TYPE SHA1)
+       NAME "bipedpbc/BipedWalker/${PROJECT_VERSION}/${_interface_sha1}" TYPE SHA1)
 set(FMU_GUID "{${FMU_GUID}}")
 
 # ---- modelDescription.xml, generated from the variable table --------------------------------
 add_executable(bipedpbc_fmu_describe src/describe.cpp)
+# For the library headers: the start values are the library's defaults (variables.hpp).
+target_link_libraries(bipedpbc_fmu_describe PRIVATE bipedpbc::bipedpbc)
 set(FMU_STAGE ${CMAKE_CURRENT_BINARY_DIR}/BipedWalker)
 add_custom_command(OUTPUT ${FMU_STAGE}/modelDescription.xml
   COMMAND ${CMAKE_COMMAND} -E make_directory ${FMU_STAGE}

@@ -25,8 +25,9 @@ if [ ! -x .venv/bin/python ]; then
 fi
 .venv/bin/python -m pip install -q --upgrade pip 2>&1 | grep -v '^WARNING: Location' || true
 # Build requirements into the venv, then build without isolation: faster on a rerun, and CMake
-# finds fmpy's FMI headers in the venv's interpreter.
-.venv/bin/python -m pip install -q "scikit-build-core>=0.10" "pybind11>=2.12" "fmpy>=0.3" cmake ninja 2>&1 \
+# finds fmpy's FMI headers in the venv's interpreter (the list is pyproject's [build-system] requires).
+.venv/bin/python -m pip install -q "scikit-build-core>=0.10" "pybind11>=2.12" "fmpy>=0.3" "pybind11-stubgen>=3" \
+  "numpy>=1.22" cmake ninja 2>&1 \
   | grep -v '^WARNING: Location' || true
 echo "setup: building and installing bipedpbc into .venv (C++ core and FMU, about two minutes)"
 .venv/bin/python -m pip install -q --no-build-isolation ".[test]" 2>&1 | grep -v '^WARNING: Location' || true

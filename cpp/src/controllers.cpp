@@ -6,11 +6,11 @@
 
 namespace bipedpbc {
 
-void check_gain(const Mat4& K, const char* what) {
+void check_gain(const MatU& K, const char* what) {
   if (!K.allFinite()) throw Error(std::string("gain ") + what + " contains NaN or Inf");
   if ((K - K.transpose()).cwiseAbs().maxCoeff() > 1e-12 * (1.0 + K.cwiseAbs().maxCoeff()))
     throw Error(std::string("gain ") + what + " must be symmetric");
-  const Eigen::SelfAdjointEigenSolver<Mat4> eig(K, Eigen::EigenvaluesOnly);
+  const Eigen::SelfAdjointEigenSolver<MatU> eig(K, Eigen::EigenvaluesOnly);
   if (!(eig.eigenvalues().minCoeff() > 0.0))
     throw Error(std::string("gain ") + what + " must be positive definite (smallest eigenvalue " +
                 std::to_string(eig.eigenvalues().minCoeff()) + ")");
@@ -20,81 +20,21 @@ Controller::Controller(const Model& model, const Gait& gait) : model_(model), ga
   gait_.validate();
 }
 
-// Friend of Model (model.hpp): the model terms of the control laws at (q, dq), all from one
-// evaluation of the sines and cosines instead of one per term.
-struct ControlTerms {
-  enum Need { kPhase = 0, kBias = 1, kMass = 2, kMassRate = 4 };  // kPhase is always included
-
-  ControlTerms(const Model& model, const Gait& gait, const Vec5& q, const Vec5& dq,
-               int need) noexcept {
-    const Model::Trig t = model.trig(q);
-    const Model::ThetaTerms th = model.theta_terms_at(t, dq);
-    theta = th.theta;
-    grad = th.grad;
-    dtheta = grad.dot(dq);
-    curvature = th.curvature;
-    gait.desired(theta, hd, dhd, ddhd);
-    if (need & kBias) N = model.bias_forces_at(t, dq);
-    if (need & kMass) {
-      M = model.mass_matrix_at(t);
-      factored = Model::ldlt(M, ldlt);
-    }
-    if (need & kMassRate) dM = model.mass_matrix_rate_at(t, dq);
-  }
-  /// M^{-1} b (with kMass, if factored).
-  Vec5 solve(const Vec5& b) const noexcept { return Model::ldlt_solve(ldlt, b); }
-
-  // Always: theta, its rates and the desired outputs (as Controller::Phase).
-  double theta, dtheta;
-  Vec5 grad;         // d theta / dq
-  double curvature;  // dq' Hess(theta) dq
-  Vec4 hd, dhd, ddhd;
-  Vec5 N;            // kBias: C(q, dq) dq + G(q)
-  Mat5 M;            // kMass: M(q), and whether it could be factored
-  bool factored = false;
-  Model::Ldlt ldlt;
-  Mat5 dM;           // kMassRate: dM/dt
-};
-
-Controller::Phase Controller::phase(const Vec5& q, const Vec5& dq) const noexcept {
-  const ControlTerms m(model_, gait_, q, dq, ControlTerms::kPhase);
-  Phase ph;
-  ph.theta = m.theta;
-  ph.grad = m.grad;
-  ph.dtheta = m.dtheta;
-  ph.curvature = m.curvature;
-  ph.hd = m.hd;
-  ph.dhd = m.dhd;
-  ph.ddhd = m.ddhd;
-  return ph;
+void Controller::outputs(const VecQ& q, const VecQ& dq, const ModelTerms& m, ControlOutput& out, VecU& hd,
+                         VecU& dhd, VecU& ddhd) const noexcept {
+  gait_.desired(m.theta, hd, dhd, ddhd);
+  out.y = q.head<kActuated>() - hd;
+  out.dy = dq.head<kActuated>() - dhd * m.dtheta;
 }
 
 namespace {
-// Inverse of a lower-triangular 4x4 (lower triangular too), by forward substitution.
-Mat4 lower_inverse(const Mat4& L) noexcept {
-  Mat4 X = Mat4::Zero();
-  const Vec4 d = L.diagonal().cwiseInverse();
-#pragma GCC unroll 4
-  for (int j = 0; j < 4; ++j) {
-    X(j, j) = d[j];
-#pragma GCC unroll 4
-    for (int i = j + 1; i < 4; ++i) {
-      double y = 0.0;
-#pragma GCC unroll 4
-      for (int m = j; m < i; ++m) y += L(i, m) * X(m, j);
-      X(i, j) = -y * d[i];
-    }
-  }
-  return X;
-}
-
 // Solves (K0 - c g') u = r, the rank-one-updated system of the implicit laws, by the
 // Sherman-Morrison formula given K0^{-1}: with a = K0^{-1} r and b = K0^{-1} c, g'u solves
 // g'u = g'a + (g'b)(g'u). A singular system gives a non-finite u (kNotFinite).
-Status solve_rank_one(const Mat4& K0_inv, const Vec4& c, const Vec4& g, const Vec4& r,
-                      Vec4& u) noexcept {
-  const Vec4 a = K0_inv * r;
-  const Vec4 b = K0_inv * c;
+Status solve_rank_one(const MatU& K0_inv, const VecU& c, const VecU& g, const VecU& r,
+                      VecU& u) noexcept {
+  const VecU a = K0_inv * r;
+  const VecU b = K0_inv * c;
   u = a + b * (g.dot(a) / (1.0 - g.dot(b)));
   return u.allFinite() ? Status::kOk : Status::kNotFinite;
 }
@@ -102,128 +42,143 @@ Status solve_rank_one(const Mat4& K0_inv, const Vec4& c, const Vec4& g, const Ve
 
 // ---- IDA-PBC ----------------------------------------------------------------------------
 
-IdaPbc::IdaPbc(const Model& model, const Gait& gait, const Mat4& R1, const Mat4& R2)
+IdaPbc::IdaPbc(const Model& model, const Gait& gait, const MatU& R1, const MatU& R2)
     : Controller(model, gait), R1_(R1), R2_(R2) {
   check_gain(R1, "R1");
   check_gain(R2, "R2");
 }
 
-Status IdaPbc::compute(const Vec5& q, const Vec5& dq, Vec4& u) noexcept {
+Status IdaPbc::compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept {
   if (!q.allFinite() || !dq.allFinite()) return Status::kNotFinite;
-  Vec5 p;
-  const PhForm f = ph_form_from_velocity(model_, q, dq, p);
-  if (f.status != Status::kOk) return f.status;
-  const ControlTerms ph(model_, gait_, q, dq, ControlTerms::kBias);
-  const Mat4 Taa = f.T.topLeftCorner<4, 4>();
-  const Mat4 Taa_inv = lower_inverse(Taa);  // top-left block of T^{-1}
+  constexpr int na = kActuated, iu = kUnactuated;
+  const ModelTerms m = model_.terms(
+      q, dq, ModelTerms::kTheta | ModelTerms::kBias | ModelTerms::kMass | ModelTerms::kSineWeights | ModelTerms::kGravity);
+  PhForm f;
+  VecQ p;
+  const Status sf = ph_form_at(m, dq, f, p);
+  if (sf != Status::kOk) return sf;
+  VecU hd, dhd, ddhd;
+  outputs(q, dq, m, out, hd, dhd, ddhd);
+  const MatU Taa = f.T.topLeftCorner<na, na>();
+  const MatU Taa_inv = lower_inverse(Taa);  // top-left block of T^{-1}
   const PhPartition part = partition(f);
 
   // Errors (paper §III-B): q~ = q_a - q_d, p~ = p_a - T_aa^{-1} dq_d.
-  const Vec4 dqd = ph.dhd * ph.dtheta;
-  const Vec4 pd = Taa_inv * dqd;
-  q_tilde_ = q.head<4>() - ph.hd;
-  p_tilde_ = p.head<4>() - pd;
-  const Vec4 R1q = R1_ * q_tilde_;
-  const Vec4 TinvR1q = Taa_inv * R1q;
-  w2_ = TinvR1q + p_tilde_;
+  const VecU dqd = dhd * m.dtheta;
+  const VecU pd = Taa_inv * dqd;
+  const VecU& q_tilde = out.y;
+  out.q_tilde = q_tilde;
+  out.p_tilde = p.head<na>() - pd;
+  const VecU& p_tilde = out.p_tilde;
+  const VecU R1q = R1_ * q_tilde;
+  const VecU TinvR1q = Taa_inv * R1q;
+  out.w2 = TinvR1q + p_tilde;
 
   // d/dt T_aa^{-1} = -T_aa^{-1} dT_aa/dt T_aa^{-1}, with dT/dt = sum_i dT/dq_i dq_i.
-  Mat4 dTaa = Mat4::Zero();
-  for (int i = 0; i < 4; ++i) dTaa.noalias() += f.dT[i].topLeftCorner<4, 4>() * dq[i];
-  const Mat4 dTaa_inv = -Taa_inv * dTaa * Taa_inv;
+  MatU dTaa = MatU::Zero();
+  for (int i = 0; i < na; ++i) dTaa.noalias() += f.dT[i].topLeftCorner<na, na>() * dq[i];
+  const MatU dTaa_inv = -Taa_inv * dTaa * Taa_inv;
 
   // ddtheta = ddtheta0 + g' u, from ddq = M^{-1}(B u - N) with M^{-1} = T T' and N = C dq + G.
-  const Vec5 Minv_grad = f.T * (f.T.transpose() * ph.grad);
-  const double ddtheta0 = ph.curvature - Minv_grad.dot(ph.N);
-  const Vec4 g = Minv_grad.head<4>();
+  const VecQ Minv_grad = f.T * (f.T.transpose() * m.theta_grad);
+  const double ddtheta0 = m.theta_curvature - Minv_grad.dot(m.bias);
+  const VecU g = Minv_grad.head<na>();
   // dp_d = d/dt(T_aa^{-1}) dq_d + T_aa^{-1} (h_d'' dtheta^2 + h_d' ddtheta).
-  const Vec4 c = Taa_inv * ph.dhd;  // coefficient of ddtheta in dp_d
-  const Vec4 dpd0 = dTaa_inv * dqd + Taa_inv * (ph.ddhd * (ph.dtheta * ph.dtheta)) + c * ddtheta0;
+  const VecU c = Taa_inv * dhd;  // coefficient of ddtheta in dp_d
+  const VecU dpd0 = dTaa_inv * dqd + Taa_inv * (ddhd * (m.dtheta * m.dtheta)) + c * ddtheta0;
 
   // (18): v_c = T_au dV/dq_u - S_au p_u.
-  v_c_ = part.T_au * f.grad_V[4] - part.S_au * p[4];
+  out.v_c = part.T_au * f.grad_V[iu] - part.S_au * p[iu];
   // (21), without its ddtheta part (in c g' u):
-  const Vec4 vt0 = -dTaa_inv * R1q + dpd0 - part.S_aa * pd - Taa.transpose() * (q_tilde_ - f.grad_V.head<4>()) +
-                   (part.S_aa - R2_) * TinvR1q - Taa_inv * (R1_ * (Taa * p_tilde_)) - R2_ * p_tilde_;
+  const VecU vt0 = -dTaa_inv * R1q + dpd0 - part.S_aa * pd - Taa.transpose() * (q_tilde - f.grad_V.head<na>()) +
+                   (part.S_aa - R2_) * TinvR1q - Taa_inv * (R1_ * (Taa * p_tilde)) - R2_ * p_tilde;
   // T_aa' u = v_c + vt0 + c (g' u)
-  const Status s = solve_rank_one(Taa_inv.transpose(), c, g, v_c_ + vt0, u);
+  const Status s = solve_rank_one(Taa_inv.transpose(), c, g, out.v_c + vt0, out.u);
   if (s != Status::kOk) return s;
-  v_t_ = Taa.transpose() * u - v_c_;
-  y_ = q_tilde_;
-  dy_ = dq.head<4>() - dqd;
-  lyapunov_ = 0.5 * (q_tilde_.squaredNorm() + w2_.squaredNorm());
-  lyapunov_rate_ = -q_tilde_.dot(R1q) - w2_.dot(R2_ * w2_);
+  out.v_t = Taa.transpose() * out.u - out.v_c;
+  out.lyapunov = 0.5 * (q_tilde.squaredNorm() + out.w2.squaredNorm());
+  out.lyapunov_rate = -q_tilde.dot(R1q) - out.w2.dot(R2_ * out.w2);
   return Status::kOk;
 }
 
 // ---- [6]: passivity-based HZD --------------------------------------------------------------
 
-PassivityHzd::PassivityHzd(const Model& model, const Gait& gait, const Mat4& Kp, const Mat4& Kd)
+OutputGainLaw::OutputGainLaw(const Model& model, const Gait& gait, const MatU& Kp, const MatU& Kd)
     : Controller(model, gait), Kp_(Kp), Kd_(Kd) {
   check_gain(Kp, "Kp");
   check_gain(Kd, "Kd");
 }
 
-Status PassivityHzd::compute(const Vec5& q, const Vec5& dq, Vec4& u) noexcept {
+Status PassivityHzd::compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept {
   if (!q.allFinite() || !dq.allFinite()) return Status::kNotFinite;
-  const ControlTerms ph(model_, gait_, q, dq,
-                        ControlTerms::kBias | ControlTerms::kMass | ControlTerms::kMassRate);
-  if (!ph.factored) return Status::kNotPositiveDefinite;
-  const Mat5& M = ph.M;
-  const Vec5& N = ph.N;
+  constexpr int na = kActuated, iu = kUnactuated;
+  const ModelTerms m =
+      model_.terms(q, dq, ModelTerms::kTheta | ModelTerms::kBias | ModelTerms::kMassFactor | ModelTerms::kMassRate);
+  if (!m.mass_factored) return Status::kNotPositiveDefinite;
+  const MatQ& M = m.M;
+  const VecQ& N = m.bias;
 
   // (5): Mbar = M_aa - M_au M_ua / M_uu, Nbar = N_a - M_au N_u / M_uu.
-  const Vec4 Mau = M.block<4, 1>(0, 4);
-  const double Muu = M(4, 4);
-  const Mat4 Mbar = M.topLeftCorner<4, 4>() - Mau * Mau.transpose() / Muu;
-  const Vec4 Nbar = N.head<4>() - Mau * (N[4] / Muu);
+  const VecU Mau = M.block<na, 1>(0, iu);
+  const double Muu = M(iu, iu);
+  const MatU Mbar = M.topLeftCorner<na, na>() - Mau * Mau.transpose() / Muu;
+  const VecU Nbar = N.head<na>() - Mau * (N[iu] / Muu);
   // dMbar/dt from dM/dt.
-  const Mat5& dMt = ph.dM;
-  const Vec4 dMau = dMt.block<4, 1>(0, 4);
-  const double dMuu = dMt(4, 4);
-  const Mat4 dMbar = dMt.topLeftCorner<4, 4>() - (dMau * Mau.transpose() + Mau * dMau.transpose()) / Muu +
+  const MatQ& dMt = m.dM;
+  const VecU dMau = dMt.block<na, 1>(0, iu);
+  const double dMuu = dMt(iu, iu);
+  const MatU dMbar = dMt.topLeftCorner<na, na>() - (dMau * Mau.transpose() + Mau * dMau.transpose()) / Muu +
                      Mau * Mau.transpose() * (dMuu / (Muu * Muu));
-  const Mat4 L = 0.5 * dMbar;
+  const MatU L = 0.5 * dMbar;
 
-  y_ = q.head<4>() - ph.hd;
-  dy_ = dq.head<4>() - ph.dhd * ph.dtheta;
-  const Vec5 Minv_grad = ph.solve(ph.grad);
-  const double ddtheta0 = ph.curvature - Minv_grad.dot(N);
-  const Vec4 g = Minv_grad.head<4>();
+  VecU hd, dhd, ddhd;
+  outputs(q, dq, m, out, hd, dhd, ddhd);
+  const VecU &y = out.y, &dy = out.dy;
+  const VecQ Minv_grad = m.solve(m.theta_grad);
+  const double ddtheta0 = m.theta_curvature - Minv_grad.dot(N);
+  const VecU g = Minv_grad.head<na>();
   // hdd_d = h_d'' dtheta^2 + h_d' (ddtheta0 + g' u): u = r + (Mbar h_d') g' u.
-  const Vec4 r = Mbar * (ph.ddhd * (ph.dtheta * ph.dtheta) + ph.dhd * ddtheta0) - Kp_ * y_ - (L + Kd_) * dy_ + Nbar;
-  const Status s = solve_rank_one(Mat4::Identity(), Mbar * ph.dhd, g, r, u);
+  const VecU r = Mbar * (ddhd * (m.dtheta * m.dtheta) + dhd * ddtheta0) - Kp_ * y - (L + Kd_) * dy + Nbar;
+  const Status s = solve_rank_one(MatU::Identity(), Mbar * dhd, g, r, out.u);
   if (s != Status::kOk) return s;
-  lyapunov_ = 0.5 * dy_.dot(Mbar * dy_) + 0.5 * y_.dot(Kp_ * y_);
-  lyapunov_rate_ = -dy_.dot(Kd_ * dy_);
+  out.lyapunov = 0.5 * dy.dot(Mbar * dy) + 0.5 * y.dot(Kp_ * y);
+  out.lyapunov_rate = -dy.dot(Kd_ * dy);
   return Status::kOk;
 }
 
 // ---- input-output linearization -------------------------------------------------------------
 
-IoLinearization::IoLinearization(const Model& model, const Gait& gait, const Mat4& Kp, const Mat4& Kd)
-    : Controller(model, gait), Kp_(Kp), Kd_(Kd) {
-  check_gain(Kp, "Kp");
-  check_gain(Kd, "Kd");
+Status IoLinearization::compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept {
+  if (!q.allFinite() || !dq.allFinite()) return Status::kNotFinite;
+  constexpr int na = kActuated;
+  const ModelTerms m = model_.terms(q, dq, ModelTerms::kTheta | ModelTerms::kBias | ModelTerms::kMassFactor);
+  if (!m.mass_factored) return Status::kNotPositiveDefinite;
+  VecU hd, dhd, ddhd;
+  outputs(q, dq, m, out, hd, dhd, ddhd);
+  // ddy = H0 ddq - h_d'' dtheta^2 - h_d' curvature, H0 = [I 0] - h_d' grad(theta)'.
+  Eigen::Matrix<double, na, kDof> H0 = -dhd * m.theta_grad.transpose();
+  H0.leftCols<na>() += MatU::Identity();
+  Eigen::Matrix<double, kDof, na> MinvB;  // M^{-1} B
+  for (int j = 0; j < na; ++j) MinvB.col(j) = m.solve(VecQ::Unit(j));
+  const MatU A = H0 * MinvB;  // decoupling matrix
+  const VecU b = -H0 * m.solve(m.bias) - ddhd * (m.dtheta * m.dtheta) - dhd * m.theta_curvature;
+  out.u = A.partialPivLu().solve(-Kp_ * out.y - Kd_ * out.dy - b);
+  out.lyapunov = out.y.squaredNorm();
+  out.lyapunov_rate = 2.0 * out.y.dot(out.dy);
+  return out.u.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 
-Status IoLinearization::compute(const Vec5& q, const Vec5& dq, Vec4& u) noexcept {
+// ---- output PD ---------------------------------------------------------------------------------
+
+Status OutputPd::compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept {
   if (!q.allFinite() || !dq.allFinite()) return Status::kNotFinite;
-  const ControlTerms ph(model_, gait_, q, dq, ControlTerms::kBias | ControlTerms::kMass);
-  if (!ph.factored) return Status::kNotPositiveDefinite;
-  // ddy = H0 ddq - h_d'' dtheta^2 - h_d' curvature, H0 = [I4 0] - h_d' grad(theta)'.
-  Eigen::Matrix<double, 4, 5> H0 = -ph.dhd * ph.grad.transpose();
-  H0.leftCols<4>() += Mat4::Identity();
-  Eigen::Matrix<double, 5, 4> MinvB;  // M^{-1} B
-  for (int j = 0; j < 4; ++j) MinvB.col(j) = ph.solve(Vec5::Unit(j));
-  const Mat4 A = H0 * MinvB;  // decoupling matrix
-  const Vec4 b = -H0 * ph.solve(ph.N) - ph.ddhd * (ph.dtheta * ph.dtheta) - ph.dhd * ph.curvature;
-  y_ = q.head<4>() - ph.hd;
-  dy_ = dq.head<4>() - ph.dhd * ph.dtheta;
-  u = A.partialPivLu().solve(-Kp_ * y_ - Kd_ * dy_ - b);
-  lyapunov_ = y_.squaredNorm();
-  lyapunov_rate_ = 2.0 * y_.dot(dy_);
-  return u.allFinite() ? Status::kOk : Status::kNotFinite;
+  VecU hd, dhd, ddhd;
+  outputs(q, dq, model_.terms(q, dq, ModelTerms::kTheta), out, hd, dhd, ddhd);
+  out.u = -Kp_ * out.y - Kd_ * out.dy;
+  // V = 1/2 dy' dy + 1/2 y' Kp y: a measure of the error, not a Lyapunov function of this law.
+  out.lyapunov = 0.5 * (out.dy.squaredNorm() + out.y.dot(Kp_ * out.y));
+  out.lyapunov_rate = 0.0;
+  return out.u.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 
 }  // namespace bipedpbc

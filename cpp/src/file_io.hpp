@@ -5,6 +5,8 @@
 #include <sstream>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "bipedpbc/errors.hpp"
 
 namespace bipedpbc::detail {
@@ -27,6 +29,24 @@ inline void write_file(const std::string& path, const std::string& text, const c
   std::ofstream out(path);
   if (!out) throw Error(std::string("cannot write ") + what + " '" + path + "'");
   out << text;
+}
+
+/// The JSON object of a file of kind `what` ("gait file"), checked for its "format" and
+/// "version" keys: the header both file kinds share.
+inline nlohmann::json parse_document(const std::string& text, const char* what, const char* format, int version) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw Error(std::string(what) + " is not valid JSON: " + e.what());
+  }
+  if (!j.is_object()) throw Error(std::string(what) + " must hold a JSON object");
+  if (j.value("format", std::string()) != format)
+    throw Error(std::string(what) + ": \"format\" must be \"" + format + "\"");
+  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != version)
+    throw Error(std::string(what) + ": unsupported \"version\" (this library reads version " +
+                std::to_string(version) + ")");
+  return j;
 }
 
 }  // namespace bipedpbc::detail

@@ -18,7 +18,7 @@ constexpr double kBinomial5[6] = {1, 5, 10, 10, 5, 1};
 constexpr double kBinomial4[5] = {1, 4, 6, 4, 1};
 
 // Relabelling of the actuated coordinates: swap the legs.
-Vec4 swap_legs(const Vec4& a) { return Vec4(a[1], a[0], a[3], a[2]); }
+VecU swap_legs(const VecU& a) { return VecU(a[1], a[0], a[3], a[2]); }
 
 double number(const json& j, const char* key) {
   if (!j.contains(key)) throw Error(std::string("gait file: \"") + key + "\" is missing");
@@ -47,7 +47,7 @@ BezierValue bezier(const BezierCoefficients& a, double s) noexcept {
   return b;
 }
 
-void Gait::desired(double theta, Vec4& hd, Vec4& dhd, Vec4& ddhd) const noexcept {
+void Gait::desired(double theta, VecU& hd, VecU& dhd, VecU& ddhd) const noexcept {
   const double span = theta_minus - theta_plus;
   const BezierValue b = bezier(alpha, (theta - theta_plus) / span);
   hd = b.value;
@@ -86,16 +86,16 @@ void Gait::check_against(const Model& model, double tol) const {
 }
 
 ManifoldPoint manifold_point(const Model& model, const Gait& gait, double theta) noexcept {
-  Vec4 hd, dhd, ddhd;
+  VecU hd, dhd, ddhd;
   gait.desired(theta, hd, dhd, ddhd);
   ManifoldPoint m;
   m.q << hd, 0.0;
-  m.q[4] = theta - model.theta(m.q);  // theta = q5 + beta(q_a)
-  const Vec5 grad = model.theta_gradient(m.q);
+  m.q[kUnactuated] = theta - model.theta(m.q);  // theta = q5 + beta(q_a)
+  const VecQ grad = model.theta_gradient(m.q);
   // theta(q(theta)) = theta: grad . dq = 1 and grad . ddq + dq' Hess dq = 0, d theta/dq5 = 1.
-  m.dq << dhd, 1.0 - grad.head<4>().dot(dhd);
+  m.dq << dhd, 1.0 - grad.head<kActuated>().dot(dhd);
   m.ddq << ddhd, 0.0;
-  m.ddq[4] = -grad.head<4>().dot(ddhd) - model.theta_curvature(m.q, m.dq);
+  m.ddq[4] = -grad.head<kActuated>().dot(ddhd) - model.theta_curvature(m.q, m.dq);
   return m;
 }
 
@@ -103,16 +103,16 @@ Gait make_invariant_gait(const Model& model, const FreeCoefficients& free) {
   if (!free.allFinite()) throw Error("gait design: free coefficients contain NaN or Inf");
   Gait g;
   g.parameters = model.parameters();
-  g.alpha.rightCols<5>() = free;
+  g.alpha.rightCols<kBezierDegree - 1>() = free;
   // q- : rotate the robot about the stance foot until the swing foot lies on the ground ahead.
-  Vec5 q;
+  VecQ q;
   q << free.col(4), 0.0;
   const Vec2 foot = model.swing_foot(q);  // at q5 = 0
   if (foot.norm() < 1e-6) throw Error("gait design: the feet coincide at the end of the step");
-  q[4] = M_PI / 2 - std::atan2(foot.x(), foot.y());
-  q[4] = std::remainder(q[4], 2 * M_PI);
+  q[kUnactuated] = M_PI / 2 - std::atan2(foot.x(), foot.y());
+  q[kUnactuated] = std::remainder(q[kUnactuated], 2 * M_PI);
   g.theta_minus = model.theta(q);
-  const Vec5 q_plus = Model::relabel(q);
+  const VecQ q_plus = Model::relabel(q);
   g.theta_plus = model.theta(q_plus);
   if (!(g.theta_minus > g.theta_plus))
     throw Error("gait design: theta- <= theta+ at the impact configuration (the step would go backward)");
@@ -121,28 +121,18 @@ Gait make_invariant_gait(const Model& model, const FreeCoefficients& free) {
   g.alpha.col(1) = g.alpha.col(0);  // placeholder: alpha_1 does not affect h_d'(theta-)
   // Impact of the manifold velocity at theta- (per unit dtheta-); h_d'(theta+) must match it.
   const ManifoldPoint end = manifold_point(model, g, g.theta_minus);
-  const ImpactResult imp = model.impact(end.q, end.dq);
+  ImpactResult imp;
+  const Status s = model.impact(end.q, end.dq, imp);
   const double dtheta_plus = model.theta_gradient(imp.q_plus).dot(imp.dq_plus);
-  if (imp.status != Status::kOk || !(std::abs(dtheta_plus) > 1e-9))
+  if (s != Status::kOk || !(std::abs(dtheta_plus) > 1e-9))
     throw Error("gait design: the impact stops theta (no post-impact velocity along the gait)");
   const double span = g.theta_minus - g.theta_plus;
-  g.alpha.col(1) = g.alpha.col(0) + (span / 6.0) * imp.dq_plus.head<4>() / dtheta_plus;
+  g.alpha.col(1) = g.alpha.col(0) + (span / 6.0) * imp.dq_plus.head<kActuated>() / dtheta_plus;
   return g;
 }
 
 Gait Gait::from_json(const std::string& text) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw Error(std::string("gait file is not valid JSON: ") + e.what());
-  }
-  if (!j.is_object()) throw Error("gait file must hold a JSON object");
-  if (j.value("format", std::string()) != kFormat)
-    throw Error(std::string("gait file: \"format\" must be \"") + kFormat + "\"");
-  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != kFormatVersion)
-    throw Error("gait file: unsupported \"version\" (this library reads version " +
-                std::to_string(kFormatVersion) + ")");
+  const json j = detail::parse_document(text, "gait file", kFormat, kFormatVersion);
   for (const auto& item : j.items()) {
     static const char* known[] = {"format", "version", "description", "alpha", "theta_plus",
                                   "theta_minus", "period", "step_length", "parameters", "design"};
@@ -152,7 +142,7 @@ Gait Gait::from_json(const std::string& text) {
   Gait g;
   if (!j.contains("alpha") || !j["alpha"].is_array() || j["alpha"].size() != 4)
     throw Error("gait file: \"alpha\" must be a 4 x 7 array (rows q1..q4, columns alpha_0..alpha_6)");
-  for (int r = 0; r < 4; ++r) {
+  for (int r = 0; r < kActuated; ++r) {
     const json& row = j["alpha"][r];
     if (!row.is_array() || row.size() != 7)
       throw Error("gait file: \"alpha\" row " + std::to_string(r) + " must hold 7 numbers");
@@ -175,7 +165,7 @@ Gait Gait::from_json(const std::string& text) {
 
 std::string Gait::to_json() const {
   json a = json::array();
-  for (int r = 0; r < 4; ++r) {
+  for (int r = 0; r < kActuated; ++r) {
     json row = json::array();
     for (int c = 0; c < 7; ++c) row.push_back(alpha(r, c));
     a.push_back(row);

@@ -17,16 +17,6 @@
 
 namespace bipedpbc {
 
-const char* to_string(Status s) noexcept {
-  switch (s) {
-    case Status::kOk: return "ok";
-    case Status::kNotPositiveDefinite: return "matrix not positive definite";
-    case Status::kNotFinite: return "not finite";
-    case Status::kSolverFailure: return "solver failure";
-  }
-  return "unknown status";
-}
-
 namespace {
 enum Phi { kStanceTibia = 0, kStanceFemur, kTorso, kSwingFemur, kSwingTibia };
 }
@@ -46,13 +36,13 @@ Model::Model(const Parameters& parameters) : params_(parameters) {
          0, -1,  0,  1,  1;   // swing tibia
 
   // a(i, k): CoM of link i as a combination of the link vectors (sin phi_k, cos phi_k).
-  Mat5 a;
+  MatQ a;
   a << lt - S.com, 0, 0, 0, 0,             // stance tibia CoM (S.com from the knee)
        lt, lf - F.com, 0, 0, 0,            // stance femur CoM (F.com below the hip)
        lt, lf, T.com, 0, 0,                // torso CoM (T.com above the hip)
        lt, lf, 0, -F.com, 0,               // swing femur CoM
        lt, lf, 0, -lf, -S.com;             // swing tibia CoM
-  Vec5 m, I;
+  VecQ m, I;
   m << S.mass, F.mass, T.mass, F.mass, S.mass;
   I << S.inertia, F.inertia, T.inertia, F.inertia, S.inertia;
   D_ = a.transpose() * m.asDiagonal() * a;
@@ -69,11 +59,11 @@ Model::Model(const Parameters& parameters) : params_(parameters) {
 
 #ifndef NDEBUG
   // angles(), angles_transpose() and congruence() hard-code A_: check them against it.
-  for (int i = 0; i < 5; ++i) {
-    assert(angles(Vec5::Unit(i)) == A_.col(i));
-    assert(angles_transpose(Vec5::Unit(i)) == A_.row(i).transpose());
-    for (int j = 0; j < 5; ++j) {
-      Mat5 E = Mat5::Zero();
+  for (int i = 0; i < kDof; ++i) {
+    assert(angles(VecQ::Unit(i)) == A_.col(i));
+    assert(angles_transpose(VecQ::Unit(i)) == A_.row(i).transpose());
+    for (int j = 0; j < kDof; ++j) {
+      MatQ E = MatQ::Zero();
       E(i, j) = 1.0;
       assert(congruence(E) == A_.transpose() * E * A_);
     }
@@ -89,8 +79,8 @@ Model::Model(const Parameters& parameters) : params_(parameters) {
 //      0, -1,  0,  0,  1    swing femur
 //      0, -1,  0,  1,  1    swing tibia
 
-Vec5 Model::angles(const Vec5& q) noexcept {
-  Vec5 phi;
+VecQ Model::angles(const VecQ& q) noexcept {
+  VecQ phi;
   phi[kStanceFemur] = q[4] - q[0];
   phi[kStanceTibia] = phi[kStanceFemur] + q[2];
   phi[kTorso] = q[4];
@@ -99,22 +89,22 @@ Vec5 Model::angles(const Vec5& q) noexcept {
   return phi;
 }
 
-Vec5 Model::angles_transpose(const Vec5& v) noexcept {
-  Vec5 r;
+VecQ Model::angles_transpose(const VecQ& v) noexcept {
+  VecQ r;
   r << -v[0] - v[1], -v[3] - v[4], v[0], v[4], v.sum();
   return r;
 }
 
-Mat5 Model::congruence(const Mat5& X) noexcept {
+MatQ Model::congruence(const MatQ& X) noexcept {
   // Y = X A column by column, then A' Y row by row (the columns of A are the patterns above;
   // the last, all ones, is the sum of all five, formed from the partial sums).
-  Mat5 Y;
+  MatQ Y;
   Y.col(0) = -(X.col(0) + X.col(1));
   Y.col(1) = -(X.col(3) + X.col(4));
   Y.col(2) = X.col(0);
   Y.col(3) = X.col(4);
   Y.col(4) = X.col(2) - Y.col(0) - Y.col(1);
-  Mat5 Z;
+  MatQ Z;
   Z.row(0) = -(Y.row(0) + Y.row(1));
   Z.row(1) = -(Y.row(3) + Y.row(4));
   Z.row(2) = Y.row(0);
@@ -123,123 +113,72 @@ Mat5 Model::congruence(const Mat5& X) noexcept {
   return Z;
 }
 
-// ---- M = L D L' ------------------------------------------------------------------------------
-
-bool Model::ldlt(const Mat5& M, Ldlt& f) noexcept {
-  // Column by column, as Eigen::LLT's unblocked algorithm but without square roots (their
-  // latency is on the critical path). d_k is LLT's pivot before its square root, so the test
-  // d_k <= 0 is LLT's; a NaN pivot passes it and propagates into a non-finite solution.
-  Mat5& L = f.L;
-  Vec5 d;
-#pragma GCC unroll 5
-  for (int k = 0; k < 5; ++k) {
-    Vec5 w;  // w_m = L_km d_m
-    double x = M(k, k);
-#pragma GCC unroll 5
-    for (int m = 0; m < k; ++m) {
-      w[m] = L(k, m) * d[m];
-      x -= L(k, m) * w[m];
-    }
-    if (x <= 0.0) return false;
-    d[k] = x;
-    const double r = f.inv_d[k] = 1.0 / x;
-#pragma GCC unroll 5
-    for (int i = k + 1; i < 5; ++i) {
-      double y = M(i, k);
-#pragma GCC unroll 5
-      for (int m = 0; m < k; ++m) y -= L(i, m) * w[m];
-      L(i, k) = y * r;
-    }
-  }
-  return true;
-}
-
-Vec5 Model::ldlt_solve(const Ldlt& f, const Vec5& b) noexcept {
-  const Mat5& L = f.L;
-  Vec5 x;
-#pragma GCC unroll 5
-  for (int i = 0; i < 5; ++i) {  // L y = b (unit diagonal)
-    double y = b[i];
-#pragma GCC unroll 5
-    for (int m = 0; m < i; ++m) y -= L(i, m) * x[m];
-    x[i] = y;
-  }
-  x = x.cwiseProduct(f.inv_d);    // D z = y
-#pragma GCC unroll 5
-  for (int i = 3; i >= 0; --i) {  // L' x = z
-    double y = x[i];
-#pragma GCC unroll 5
-    for (int m = i + 1; m < 5; ++m) y -= L(m, i) * x[m];
-    x[i] = y;
-  }
-  return x;
-}
-
-Model::Trig Model::trig(const Vec5& q) const noexcept {
-  const Vec5 phi = angles(q);
-  Trig t;
-  for (int k = 0; k < 5; ++k) {
+LinkTrig Model::trig(const VecQ& q) const noexcept {
+  const VecQ phi = angles(q);
+  LinkTrig t;
+  for (int k = 0; k < kDof; ++k) {
     t.s[k] = std::sin(phi[k]);
     t.c[k] = std::cos(phi[k]);
   }
   return t;
 }
 
-Model::Trig Model::hip_trig(const Vec5& q) noexcept {
+LinkTrig Model::hip_trig(const VecQ& q) noexcept {
   const double phi_femur = q[4] - q[0], phi_tibia = phi_femur + q[2];  // as in angles()
-  Trig t;
+  LinkTrig t;
   t.s << std::sin(phi_tibia), std::sin(phi_femur), 0.0, 0.0, 0.0;
   t.c << std::cos(phi_tibia), std::cos(phi_femur), 0.0, 0.0, 0.0;
   return t;
 }
 
-Vec2 Model::point_position(const Vec5& coeff, const Trig& t) const noexcept {
+Vec2 Model::point_position(const VecQ& coeff, const LinkTrig& t) const noexcept {
   return Vec2(coeff.dot(t.s), coeff.dot(t.c));
 }
 
-Mat25 Model::point_jacobian(const Vec5& coeff, const Trig& t) const noexcept {
+Mat2Q Model::point_jacobian(const VecQ& coeff, const LinkTrig& t) const noexcept {
   // d/dphi_k of coeff_k (sin, cos) = coeff_k (cos, -sin); then chain through phi = A q.
-  Mat25 J;
+  Mat2Q J;
   J.row(0) = angles_transpose(coeff.cwiseProduct(t.c)).transpose();
   J.row(1) = -angles_transpose(coeff.cwiseProduct(t.s)).transpose();
   return J;
 }
 
-Points Model::points(const Vec5& q) const noexcept {
-  const Trig t = trig(q);
+Points Model::points(const VecQ& q) const noexcept { return points_at(trig(q)); }
+
+Points Model::points_at(const LinkTrig& t) const noexcept {
   return Points{Vec2::Zero(),           point_position(knee1_, t), point_position(hip_, t),
                 point_position(top_, t), point_position(knee2_, t), point_position(foot2_, t)};
 }
 
-Vec2 Model::hip(const Vec5& q) const noexcept { return point_position(hip_, trig(q)); }
-Vec2 Model::swing_foot(const Vec5& q) const noexcept { return point_position(foot2_, trig(q)); }
-Mat25 Model::swing_foot_jacobian(const Vec5& q) const noexcept {
+Vec2 Model::hip(const VecQ& q) const noexcept { return point_position(hip_, trig(q)); }
+Vec2 Model::swing_foot(const VecQ& q) const noexcept { return point_position(foot2_, trig(q)); }
+Mat2Q Model::swing_foot_jacobian(const VecQ& q) const noexcept {
   return point_jacobian(foot2_, trig(q));
 }
-Vec2 Model::swing_foot_velocity(const Vec5& q, const Vec5& dq) const noexcept {
+Vec2 Model::swing_foot_velocity(const VecQ& q, const VecQ& dq) const noexcept {
   return swing_foot_jacobian(q) * dq;
 }
-Vec2 Model::center_of_mass(const Vec5& q) const noexcept {
+Vec2 Model::center_of_mass(const VecQ& q) const noexcept {
   return point_position(b_, trig(q)) / params_.total_mass();
 }
-Mat25 Model::center_of_mass_jacobian(const Vec5& q) const noexcept {
+Mat2Q Model::center_of_mass_jacobian(const VecQ& q) const noexcept {
   return point_jacobian(b_, trig(q)) / params_.total_mass();
 }
 
-double Model::theta(const Vec5& q) const noexcept {
+double Model::theta(const VecQ& q) const noexcept {
   const Vec2 h = point_position(hip_, hip_trig(q));
   return std::atan2(h.x(), h.y());
 }
 
-Vec5 Model::theta_gradient(const Vec5& q) const noexcept {
-  return theta_terms_at(hip_trig(q), Vec5::Zero()).grad;
+VecQ Model::theta_gradient(const VecQ& q) const noexcept {
+  return theta_terms_at(hip_trig(q), VecQ::Zero()).grad;
 }
 
-double Model::theta_curvature(const Vec5& q, const Vec5& v) const noexcept {
+double Model::theta_curvature(const VecQ& q, const VecQ& v) const noexcept {
   return theta_terms_at(hip_trig(q), v).curvature;
 }
 
-Model::ThetaTerms Model::theta_terms_at(const Trig& t, const Vec5& v) const noexcept {
+Model::ThetaTerms Model::theta_terms_at(const LinkTrig& t, const VecQ& v) const noexcept {
   // The hip is a0 (sin, cos)(phi0) + a1 (sin, cos)(phi1) (stance tibia and femur) and
   // theta = atan2(x, z). Along q + e v: x' = sum_k a_k cos(phi_k) phi_k',
   // x'' = -sum_k a_k sin(phi_k) phi_k'^2 (phi'' = 0), likewise z with (cos, -sin).
@@ -262,52 +201,52 @@ Model::ThetaTerms Model::theta_terms_at(const Trig& t, const Vec5& v) const noex
   return r;
 }
 
-Vec2 Model::center_of_mass_acceleration(const Vec5& q, const Vec5& dq,
-                                        const Vec5& ddq) const noexcept {
+Vec2 Model::center_of_mass_acceleration(const VecQ& q, const VecQ& dq,
+                                        const VecQ& ddq) const noexcept {
   return weighted_com_acceleration_at(trig(q), dq, ddq) / params_.total_mass();
 }
 
-Vec2 Model::weighted_com_acceleration_at(const Trig& t, const Vec5& dq, const Vec5& ddq) const noexcept {
+Vec2 Model::weighted_com_acceleration_at(const LinkTrig& t, const VecQ& dq, const VecQ& ddq) const noexcept {
   // m c = sum_k b_k (sin, cos)(phi_k): m c'' = sum_k b_k [phi_k'' (cos, -sin) - phi_k'^2 (sin, cos)]
-  const Vec5 w1 = angles(ddq).cwiseProduct(b_);
-  const Vec5 w2 = angles(dq).cwiseAbs2().cwiseProduct(b_);
+  const VecQ w1 = angles(ddq).cwiseProduct(b_);
+  const VecQ w2 = angles(dq).cwiseAbs2().cwiseProduct(b_);
   return Vec2(w1.dot(t.c) - w2.dot(t.s), -w1.dot(t.s) - w2.dot(t.c));
 }
 
-Vec2 Model::stance_force(const Vec5& q, const Vec5& dq, const Vec5& ddq) const noexcept {
+Vec2 Model::stance_force(const VecQ& q, const VecQ& dq, const VecQ& ddq) const noexcept {
   return stance_force_at(trig(q), dq, ddq);
 }
 
-Vec2 Model::stance_force_at(const Trig& t, const Vec5& dq, const Vec5& ddq) const noexcept {
+Vec2 Model::stance_force_at(const LinkTrig& t, const VecQ& dq, const VecQ& ddq) const noexcept {
   Vec2 f = weighted_com_acceleration_at(t, dq, ddq);
   f.y() += params_.total_mass() * params_.gravity;
   return f;
 }
 
-Mat5 Model::mass_matrix(const Vec5& q) const noexcept { return mass_matrix_at(trig(q)); }
+MatQ Model::mass_matrix(const VecQ& q) const noexcept { return mass_matrix_at(trig(q)); }
 
-Mat5 Model::mass_matrix_at(const Trig& t) const noexcept {
-  Mat5 Mphi;
+MatQ Model::mass_matrix_at(const LinkTrig& t) const noexcept {
+  MatQ Mphi;
 #pragma GCC unroll 5
-  for (int j = 0; j < 5; ++j) {
+  for (int j = 0; j < kDof; ++j) {
     Mphi(j, j) = D_(j, j) + I_[j];
 #pragma GCC unroll 5
-    for (int k = j + 1; k < 5; ++k) {
+    for (int k = j + 1; k < kDof; ++k) {
       Mphi(j, k) = Mphi(k, j) = D_(j, k) * (t.c[j] * t.c[k] + t.s[j] * t.s[k]);
     }
   }
-  Mat5 M = congruence(Mphi);
+  MatQ M = congruence(Mphi);
   M.diagonal() += rotor_;
   return M;
 }
 
-Mat5 Model::sine_weights(const Trig& t) const noexcept {
-  Mat5 Sd;  // D_jk sin(phi_j - phi_k), antisymmetric
+MatQ Model::sine_weights(const LinkTrig& t) const noexcept {
+  MatQ Sd;  // D_jk sin(phi_j - phi_k), antisymmetric
 #pragma GCC unroll 5
-  for (int j = 0; j < 5; ++j) {
+  for (int j = 0; j < kDof; ++j) {
     Sd(j, j) = 0.0;
 #pragma GCC unroll 5
-    for (int k = j + 1; k < 5; ++k) {
+    for (int k = j + 1; k < kDof; ++k) {
       Sd(j, k) = D_(j, k) * (t.s[j] * t.c[k] - t.c[j] * t.s[k]);
       Sd(k, j) = -Sd(j, k);
     }
@@ -315,105 +254,124 @@ Mat5 Model::sine_weights(const Trig& t) const noexcept {
   return Sd;
 }
 
-void Model::mass_matrix_partials(const Vec5& q, std::array<Mat5, 4>& dM) const noexcept {
+void Model::mass_matrix_partials(const VecQ& q, std::array<MatQ, kActuated>& dM) const noexcept {
   mass_matrix_partials_at(trig(q), dM);
 }
 
-void Model::mass_matrix_partials_at(const Trig& t, std::array<Mat5, 4>& dM) const noexcept {
-  const Mat5 Sd = sine_weights(t);
+void Model::mass_matrix_partials_at(const LinkTrig& t, std::array<MatQ, kActuated>& dM) const noexcept {
+  const MatQ Sd = sine_weights(t);
 #pragma GCC unroll 5
-  for (int i = 0; i < 4; ++i) {
+  for (int i = 0; i < kActuated; ++i) {
     // dM_phi_jk/dq_i = -D_jk sin(phi_j - phi_k) (A_ji - A_ki), with A_:i = angles(e_i)
-    const Vec5 a = angles(Vec5::Unit(i));
-    Mat5 dMphi;
+    const VecQ a = angles(VecQ::Unit(i));
+    MatQ dMphi;
 #pragma GCC unroll 5
-    for (int j = 0; j < 5; ++j) {
+    for (int j = 0; j < kDof; ++j) {
       dMphi(j, j) = 0.0;
 #pragma GCC unroll 5
-      for (int k = j + 1; k < 5; ++k) dMphi(j, k) = dMphi(k, j) = -Sd(j, k) * (a[j] - a[k]);
+      for (int k = j + 1; k < kDof; ++k) dMphi(j, k) = dMphi(k, j) = -Sd(j, k) * (a[j] - a[k]);
     }
     dM[i] = congruence(dMphi);
   }
 }
 
-Mat5 Model::mass_matrix_rate_at(const Trig& t, const Vec5& dq) const noexcept {
+MatQ Model::mass_matrix_rate_at(const LinkTrig& t, const VecQ& dq) const noexcept {
   // sum_i dq_i (A_ji - A_ki) = dphi_j - dphi_k with dphi = A (dq1..dq4, 0): dq5 cancels exactly.
-  Vec5 dqa = dq;
+  VecQ dqa = dq;
   dqa[4] = 0.0;
-  const Vec5 dphi = angles(dqa);
-  const Mat5 Sd = sine_weights(t);
-  Mat5 dMphi;
+  const VecQ dphi = angles(dqa);
+  const MatQ Sd = sine_weights(t);
+  MatQ dMphi;
 #pragma GCC unroll 5
-  for (int j = 0; j < 5; ++j) {
+  for (int j = 0; j < kDof; ++j) {
     dMphi(j, j) = 0.0;
 #pragma GCC unroll 5
-    for (int k = j + 1; k < 5; ++k) dMphi(j, k) = dMphi(k, j) = -Sd(j, k) * (dphi[j] - dphi[k]);
+    for (int k = j + 1; k < kDof; ++k) dMphi(j, k) = dMphi(k, j) = -Sd(j, k) * (dphi[j] - dphi[k]);
   }
   return congruence(dMphi);
 }
 
-Mat5 Model::coriolis_matrix(const Vec5& q, const Vec5& dq) const noexcept {
-  const Mat5 Sd = sine_weights(trig(q));
-  const Vec5 dphi = angles(dq);
+MatQ Model::coriolis_matrix(const VecQ& q, const VecQ& dq) const noexcept {
+  const MatQ Sd = sine_weights(trig(q));
+  const VecQ dphi = angles(dq);
   return congruence(Sd * dphi.asDiagonal());  // C_phi_jk = D_jk sin(phi_j - phi_k) dphi_k
 }
 
-Vec5 Model::coriolis_vector(const Vec5& q, const Vec5& dq) const noexcept {
+VecQ Model::coriolis_vector(const VecQ& q, const VecQ& dq) const noexcept {
   return coriolis_vector_at(trig(q), dq);
 }
 
-Vec5 Model::coriolis_vector_at(const Trig& t, const Vec5& dq) const noexcept {
+VecQ Model::coriolis_vector_at(const LinkTrig& t, const VecQ& dq) const noexcept {
   return angles_transpose(sine_weights(t) * angles(dq).cwiseAbs2());
 }
 
-Vec5 Model::gravity_vector(const Vec5& q) const noexcept { return gravity_vector_at(trig(q)); }
+VecQ Model::gravity_vector(const VecQ& q) const noexcept { return gravity_vector_at(trig(q)); }
 
-Vec5 Model::gravity_vector_at(const Trig& t) const noexcept {
+VecQ Model::gravity_vector_at(const LinkTrig& t) const noexcept {
   return angles_transpose(-params_.gravity * b_.cwiseProduct(t.s));
 }
 
-Vec5 Model::bias_forces_at(const Trig& t, const Vec5& dq) const noexcept {
+VecQ Model::bias_forces_at(const LinkTrig& t, const VecQ& dq) const noexcept {
   return angles_transpose(sine_weights(t) * angles(dq).cwiseAbs2() -
                           params_.gravity * b_.cwiseProduct(t.s));
 }
 
-double Model::kinetic_energy(const Vec5& q, const Vec5& dq) const noexcept {
+ModelTerms Model::terms(const VecQ& q, const VecQ& dq, unsigned need) const noexcept {
+  ModelTerms m;
+  m.trig = trig(q);
+  if (need & ModelTerms::kTheta) {
+    const ThetaTerms th = theta_terms_at(m.trig, dq);
+    m.theta = th.theta;
+    m.theta_grad = th.grad;
+    m.dtheta = th.grad.dot(dq);
+    m.theta_curvature = th.curvature;
+  }
+  if (need & ModelTerms::kBias) m.bias = bias_forces_at(m.trig, dq);
+  if (need & ModelTerms::kMass) m.M = mass_matrix_at(m.trig);
+  if ((need & ModelTerms::kMassFactor) == ModelTerms::kMassFactor) m.mass_factored = ldlt(m.M, m.mass_factor);
+  if (need & ModelTerms::kMassRate) m.dM = mass_matrix_rate_at(m.trig, dq);
+  if (need & ModelTerms::kSineWeights) m.Sd = sine_weights(m.trig);
+  if (need & ModelTerms::kGravity) m.gravity = gravity_vector_at(m.trig);
+  return m;
+}
+
+double Model::kinetic_energy(const VecQ& q, const VecQ& dq) const noexcept {
   return 0.5 * dq.dot(mass_matrix(q) * dq);
 }
 
-double Model::potential_energy(const Vec5& q) const noexcept {
+double Model::potential_energy(const VecQ& q) const noexcept {
   return params_.gravity * b_.dot(trig(q).c);
 }
 
-double Model::angular_momentum(const Vec5& q, const Vec5& dq) const noexcept {
+double Model::angular_momentum(const VecQ& q, const VecQ& dq) const noexcept {
   return mass_matrix(q).row(4).dot(dq);
 }
 
-Status Model::forward_dynamics(const Vec5& q, const Vec5& dq, const Vec4& u,
-                               Vec5& ddq) const noexcept {
-  Ldlt f;
+Status Model::forward_dynamics(const VecQ& q, const VecQ& dq, const VecU& u,
+                               VecQ& ddq) const noexcept {
+  Ldlt<kDof> f;
   return forward_dynamics_at(trig(q), dq, u, ddq, f);
 }
 
-Status Model::forward_dynamics(const Vec5& q, const Vec5& dq, const Vec4& u, Vec5& ddq,
+Status Model::forward_dynamics(const VecQ& q, const VecQ& dq, const VecU& u, VecQ& ddq,
                                Vec2& stance_force) const noexcept {
-  const Trig t = trig(q);
-  Ldlt f;
+  const LinkTrig t = trig(q);
+  Ldlt<kDof> f;
   const Status s = forward_dynamics_at(t, dq, u, ddq, f);
   stance_force = stance_force_at(t, dq, ddq);
   return s;
 }
 
-Status Model::forward_dynamics_at(const Trig& t, const Vec5& dq, const Vec4& u, Vec5& ddq,
-                                  Ldlt& f) const noexcept {
+Status Model::forward_dynamics_at(const LinkTrig& t, const VecQ& dq, const VecU& u, VecQ& ddq,
+                                  Ldlt<kDof>& f) const noexcept {
   if (!ldlt(mass_matrix_at(t), f)) return Status::kNotPositiveDefinite;
   ddq = acceleration_at(t, f, dq, u);
   return ddq.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 
-Vec5 Model::acceleration_at(const Trig& t, const Ldlt& f, const Vec5& dq, const Vec4& u) const noexcept {
-  Vec5 rhs = -bias_forces_at(t, dq);
-  rhs.head<4>() += u;
+VecQ Model::acceleration_at(const LinkTrig& t, const Ldlt<kDof>& f, const VecQ& dq, const VecU& u) const noexcept {
+  VecQ rhs = -bias_forces_at(t, dq);
+  rhs.head<kActuated>() += u;
   return ldlt_solve(f, rhs);
 }
 
@@ -422,99 +380,94 @@ Vec5 Model::acceleration_at(const Trig& t, const Ldlt& f, const Vec5& dq, const 
 // (dM_phi/dt)_jk = -Sd_jk (dphi_j - dphi_k) and Cd_jk = D_jk cos(phi_j - phi_k):
 //   (dM/dt) ddq + dh/dt = A' [(dM_phi/dt) ddphi + 2 Sd (dphi o ddphi)]                (linear in ddq)
 //                       + A' [(Cd o (dphi_j - dphi_k)) dphi^2 - g b o cos(phi) o dphi]   (not)
-Vec5 Model::rate_terms_linear_in_ddq(const Mat5& Sd, const Vec5& dphi, const Vec5& ddphi) noexcept {
-  Vec5 r;
+VecQ Model::rate_terms_linear_in_ddq(const MatQ& Sd, const VecQ& dphi, const VecQ& ddphi) noexcept {
+  VecQ r;
 #pragma GCC unroll 5
-  for (int j = 0; j < 5; ++j) {
+  for (int j = 0; j < kDof; ++j) {
     double sum = 0.0;
 #pragma GCC unroll 5
-    for (int k = 0; k < 5; ++k) sum += Sd(j, k) * ((dphi[k] - dphi[j]) * ddphi[k] + 2.0 * dphi[k] * ddphi[k]);
+    for (int k = 0; k < kDof; ++k) sum += Sd(j, k) * ((dphi[k] - dphi[j]) * ddphi[k] + 2.0 * dphi[k] * ddphi[k]);
     r[j] = sum;
   }
   return angles_transpose(r);
 }
 
-Vec5 Model::rate_terms_free_of_ddq(const Trig& t, const Vec5& dphi) const noexcept {
-  Vec5 r;
+VecQ Model::rate_terms_free_of_ddq(const LinkTrig& t, const VecQ& dphi) const noexcept {
+  VecQ r;
 #pragma GCC unroll 5
-  for (int j = 0; j < 5; ++j) {
+  for (int j = 0; j < kDof; ++j) {
     double sum = -params_.gravity * b_[j] * t.c[j] * dphi[j];
 #pragma GCC unroll 5
-    for (int k = 0; k < 5; ++k)
+    for (int k = 0; k < kDof; ++k)
       if (k != j) sum += D_(j, k) * (t.c[j] * t.c[k] + t.s[j] * t.s[k]) * (dphi[j] - dphi[k]) * dphi[k] * dphi[k];
     r[j] = sum;
   }
   return angles_transpose(r);
 }
 
-Vec5 Model::jerk_at(const Trig& t, const Ldlt& f, const Mat5& Sd, const Vec5& dq, const Vec5& ddq) const noexcept {
-  const Vec5 dphi = angles(dq);
+VecQ Model::jerk_at(const LinkTrig& t, const Ldlt<kDof>& f, const MatQ& Sd, const VecQ& dq, const VecQ& ddq) const noexcept {
+  const VecQ dphi = angles(dq);
   return -ldlt_solve(f, rate_terms_linear_in_ddq(Sd, dphi, angles(ddq)) + rate_terms_free_of_ddq(t, dphi));
 }
 
-Status Model::jerk(const Vec5& q, const Vec5& dq, const Vec4& u, Vec5& ddq, Vec5& dddq) const noexcept {
-  const Trig t = trig(q);
-  Ldlt f;
+Status Model::jerk(const VecQ& q, const VecQ& dq, const VecU& u, VecQ& ddq, VecQ& dddq) const noexcept {
+  const LinkTrig t = trig(q);
+  Ldlt<kDof> f;
   const Status s = forward_dynamics_at(t, dq, u, ddq, f);
   if (s == Status::kNotPositiveDefinite) return s;
   dddq = jerk_at(t, f, sine_weights(t), dq, ddq);
   return s == Status::kOk && dddq.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 
-Model::TorqueStep Model::torque_step(const Vec5& q, const Vec5& dq, const Vec4& u_before,
-                                     const Vec4& u_after) const noexcept {
-  TorqueStep r;
-  const Trig t = trig(q);
-  Ldlt f;
-  r.status = forward_dynamics_at(t, dq, u_after, r.ddq, f);
-  if (r.status != Status::kOk) return r;
+Status Model::torque_step(const VecQ& q, const VecQ& dq, const VecU& u_before, const VecU& u_after,
+                          TorqueStep& r) const noexcept {
+  const LinkTrig t = trig(q);
+  Ldlt<kDof> f;
+  const Status s = forward_dynamics_at(t, dq, u_after, r.ddq, f);
+  if (s != Status::kOk) return s;
   r.stance_force = stance_force_at(t, dq, r.ddq);
   // Jumps of ddq and of the jerk: only the terms linear in ddq change with u.
-  Vec5 b = Vec5::Zero();
-  b.head<4>() = u_after - u_before;
-  const Vec5 d_ddq = ldlt_solve(f, b);
-  const Vec5 d_dddq = -ldlt_solve(f, rate_terms_linear_in_ddq(sine_weights(t), angles(dq), angles(d_ddq)));
+  VecQ b = VecQ::Zero();
+  b.head<kActuated>() = u_after - u_before;
+  const VecQ d_ddq = ldlt_solve(f, b);
+  const VecQ d_dddq = -ldlt_solve(f, rate_terms_linear_in_ddq(sine_weights(t), angles(dq), angles(d_ddq)));
   // Jump of d/dt dddq: [j(q', v+, u_after) - j(q', v-, u_before) - d_dddq] / h, with q' = q + h dq
   // and v+- = dq + h ddq+- (both motions leave (q, dq) with the same dq); one factorization at q'.
   // h moves x by ~sqrt(eps) (1 + |x|) along the faster of the two motions. Both are (nearly) at
   // rest only at rest with du (nearly) 0: all jumps are then below 1e-100 (|d_ddq| <= speed), and
   // d3 keeps d_dddq on the positions and 0 on the velocities rather than an overflowing h.
-  const Vec5 ddq_before = r.ddq - d_ddq;
+  const VecQ ddq_before = r.ddq - d_ddq;
   const double speed = std::sqrt(dq.squaredNorm() + std::max(r.ddq.squaredNorm(), ddq_before.squaredNorm()));
-  r.d1 << Vec5::Zero(), d_ddq;
+  r.d1 << VecQ::Zero(), d_ddq;
   r.d2 << d_ddq, d_dddq;
-  r.d3 << d_dddq, Vec5::Zero();
-  if (speed < 1e-100) return r;
+  r.d3 << d_dddq, VecQ::Zero();
+  if (speed < 1e-100) return Status::kOk;
   const double h = 1.5e-8 * (1.0 + std::sqrt(q.squaredNorm() + dq.squaredNorm())) / speed;
-  const Trig th = trig(q + h * dq);
-  Ldlt fh;
-  if (!ldlt(mass_matrix_at(th), fh)) {
-    r.status = Status::kNotPositiveDefinite;
-    return r;
-  }
-  const Mat5 Sdh = sine_weights(th);
-  auto jerk_h = [&](const Vec5& v, const Vec4& u) { return jerk_at(th, fh, Sdh, v, acceleration_at(th, fh, v, u)); };
-  const Vec5 d_ddddq = (jerk_h(dq + h * r.ddq, u_after) - jerk_h(dq + h * ddq_before, u_before) - d_dddq) / h;
+  const LinkTrig th = trig(q + h * dq);
+  Ldlt<kDof> fh;
+  if (!ldlt(mass_matrix_at(th), fh)) return Status::kNotPositiveDefinite;
+  const MatQ Sdh = sine_weights(th);
+  auto jerk_h = [&](const VecQ& v, const VecU& u) { return jerk_at(th, fh, Sdh, v, acceleration_at(th, fh, v, u)); };
+  const VecQ d_ddddq = (jerk_h(dq + h * r.ddq, u_after) - jerk_h(dq + h * ddq_before, u_before) - d_dddq) / h;
   r.d3 << d_dddq, d_ddddq;
-  if (!r.d3.allFinite() || !r.d2.allFinite()) r.status = Status::kNotFinite;
-  return r;
+  return r.d3.allFinite() && r.d2.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 
-Vec5 Model::relabel(const Vec5& q) noexcept {
-  Vec5 r;
+VecQ Model::relabel(const VecQ& q) noexcept {
+  VecQ r;
   r << q[1], q[0], q[3], q[2], q[4];
   return r;
 }
 
-ImpactResult Model::impact(const Vec5& q, const Vec5& dq) const noexcept {
+Status Model::impact(const VecQ& q, const VecQ& dq, ImpactResult& r) const noexcept {
   // Extended coordinates (q, p0), p0 the stance-foot position. With the striking foot at
   // p0 + f(q): Me (dqe+ - dqe-) = E' F and E dqe+ = 0, E = [J_foot, I2], solved together.
   using Mat9 = Eigen::Matrix<double, 9, 9>;
   using Vec9 = Eigen::Matrix<double, 9, 1>;
-  const Trig t = trig(q);
+  const LinkTrig t = trig(q);
   const double mtot = params_.total_mass();
-  const Mat25 mJc = point_jacobian(b_, t);  // m_total * CoM Jacobian
-  const Mat25 Jf = point_jacobian(foot2_, t);
+  const Mat2Q mJc = point_jacobian(b_, t);  // m_total * CoM Jacobian
+  const Mat2Q Jf = point_jacobian(foot2_, t);
 
   Mat9 K = Mat9::Zero();
   K.topLeftCorner<5, 5>() = mass_matrix_at(t);
@@ -531,13 +484,11 @@ ImpactResult Model::impact(const Vec5& q, const Vec5& dq) const noexcept {
   rhs.segment<2>(5) = mJc * dq;
   const Vec9 x = K.partialPivLu().solve(rhs);
 
-  ImpactResult r;
   r.q_plus = relabel(q);
   r.dq_plus = relabel(x.head<5>());
   r.liftoff_velocity = x.segment<2>(5);
   r.impulse = x.segment<2>(7);
-  r.status = x.allFinite() ? Status::kOk : Status::kNotFinite;
-  return r;
+  return x.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 
 }  // namespace bipedpbc

@@ -189,35 +189,28 @@ Status OdeSolver::set_error_weights(OdeWeights weights) noexcept {
   return CVodeWFtolerances(mem_, &OdeCallbacks::weights) == CV_SUCCESS ? Status::kOk : Status::kSolverFailure;
 }
 
-double OdeSolver::last_step() const noexcept {
-  realtype h = 0.0;
-  CVodeGetLastStep(mem_, &h);
-  return h;
-}
-
 Status OdeSolver::set_root_direction(const int* directions) noexcept {
   int dir[8];
   for (int i = 0; i < n_roots_ && i < 8; ++i) dir[i] = directions[i];
   return CVodeSetRootDirection(mem_, dir) == CV_SUCCESS ? Status::kOk : Status::kSolverFailure;
 }
 
-OdeSolver::Result OdeSolver::advance(double t_out, double* x, double t_stop) noexcept {
-  Result r;
+Status OdeSolver::advance(double t_out, double* x, double t_stop, Result& r) noexcept {
+  r = Result{};
   N_Vector y = static_cast<N_Vector>(y_);
   CVodeSetStopTime(mem_, t_stop > t_out ? t_stop : t_out);
   realtype t = 0.0;
   r.flag = CVode(mem_, t_out, y, &t, CV_NORMAL);
   r.t = t;
   std::memcpy(x, N_VGetArrayPointer(y), sizeof(double) * n_);
-  if (r.flag < 0) {
-    r.status = Status::kSolverFailure;
-  } else if (r.flag == CV_ROOT_RETURN) {
+  if (r.flag < 0) return Status::kSolverFailure;
+  if (r.flag == CV_ROOT_RETURN) {
     r.root = true;
     int info[8] = {0};
     if (n_roots_ <= 8) CVodeGetRootInfo(mem_, info);
     for (int i = 0; i < 8; ++i) r.roots_found[i] = info[i];
   }
-  return r;
+  return Status::kOk;
 }
 
 long OdeSolver::steps() const noexcept {

@@ -64,9 +64,26 @@ std::uint64_t splitmix64(std::uint64_t& state) {
 
 }  // namespace
 
+const char* to_string(Uncertainty u) noexcept {
+  switch (u) {
+    case Uncertainty::kSigns: return "signs";
+    case Uncertainty::kUniform: return "uniform";
+  }
+  return "unknown";
+}
+
+Uncertainty uncertainty_from_string(const std::string& name) {
+  if (name == "signs") return Uncertainty::kSigns;
+  if (name == "uniform") return Uncertainty::kUniform;
+  throw Error("uncertainty distribution must be 'signs' or 'uniform', got '" + name + "'");
+}
+
 Parameters Parameters::perturbed(double fraction, std::uint64_t seed, Uncertainty distribution, bool lengths) const {
   if (!std::isfinite(fraction) || fraction < 0 || fraction >= 1)
     throw Error("uncertainty fraction must be in [0, 1), got " + std::to_string(fraction));
+  if (distribution != Uncertainty::kSigns && distribution != Uncertainty::kUniform)
+    throw Error("uncertainty distribution must be kSigns or kUniform, got " +
+                std::to_string(static_cast<int>(distribution)));
   Parameters p = *this;
   std::uint64_t state = seed;
   auto draw = [&]() {
@@ -102,19 +119,7 @@ void Parameters::validate() const {
 }
 
 Parameters Parameters::from_json(const std::string& text) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw Error(std::string("parameter file is not valid JSON: ") + e.what());
-  }
-  if (!j.is_object()) throw Error("parameter file must hold a JSON object");
-  if (j.value("format", std::string()) != kFormat)
-    throw Error(std::string("parameter file: \"format\" must be \"") + kFormat + "\"");
-  if (!j.contains("version") || !j["version"].is_number_integer() ||
-      j["version"].get<int>() != kFormatVersion)
-    throw Error("parameter file: unsupported \"version\" (this library reads version " +
-                std::to_string(kFormatVersion) + ")");
+  const json j = detail::parse_document(text, "parameter file", kFormat, kFormatVersion);
   Parameters p;
   for (const auto& [key, value] : j.items()) {
     if (key == "format" || key == "version" || key == "description") continue;

@@ -29,7 +29,6 @@ void SimulationOptions::validate() const {
 }
 
 namespace {
-constexpr int kStateSize = 10;
 // The hold makes a CVODE step per interval anyway: beyond order 5 Adams only adds work (measured
 // in bench/RESULTS.md).
 constexpr int kMaxOrder = 5;
@@ -54,52 +53,54 @@ const char* const kFallRoot[kRoots] = {"", "hip below the ground", "stance knee 
 struct SimulatorCallbacks {
   static int rhs(double t, const double* y, double* dx, void* user) noexcept {
     auto* s = static_cast<Simulator*>(user);
-    const Vec10 x = Eigen::Map<const Vec10>(y) + s->offset_.value(t);
-    const Eigen::Map<const Vec5> q(x.data()), dq(x.data() + 5);
-    Vec4 u = s->u_;
-    if (s->opt_.control_period == 0.0 && s->controller_.compute(q, dq, u) != Status::kOk) return -1;
-    Vec10 f;
-    if (!s->plant_rate(x, u, f)) return -1;
-    Eigen::Map<Vec10> out(dx);
+    const VecX x = Eigen::Map<const VecX>(y) + s->offset_.value(t);
+    const Eigen::Map<const VecQ> q(x.data()), dq(x.data() + kDof);
+    ControlOutput c;
+    if (s->opt_.control_period == 0.0 && s->controller_.compute(q, dq, c) != Status::kOk) return -1;
+    VecX f;
+    if (!s->plant_rate(x, s->opt_.control_period == 0.0 ? c.u : s->control_.u, f)) return -1;
+    Eigen::Map<VecX> out(dx);
     out = f - s->offset_.rate(t);
     return 0;
   }
   static int roots(double t, const double* y, double* g, void* user) noexcept {
     auto* s = static_cast<Simulator*>(user);
-    const Vec10 x = Eigen::Map<const Vec10>(y) + s->offset_.value(t);
-    const Eigen::Map<const Vec5> q(x.data());
-    const Points p = s->plant_.points(q);
+    const VecX x = Eigen::Map<const VecX>(y) + s->offset_.value(t);
+    const Eigen::Map<const VecQ> q(x.data());
+    const LinkTrig tr = s->plant_.trig(q);
+    const Points p = s->plant_.points_at(tr);
     g[0] = p.swing_foot.y();
     g[1] = p.hip.y();
     g[2] = p.stance_knee.y();
     g[3] = p.swing_knee.y();
     g[4] = p.torso_top.y();
-    g[5] = s->plant_.theta(q) - (s->theta_plus_ - s->opt_.backward_margin);
+    g[5] = s->plant_.theta_terms_at(tr, VecQ::Zero()).theta - (s->theta_plus_ - s->opt_.backward_margin);
     g[6] = 1.0;  // positive: no event
     if (s->opt_.unilateral_contact) {
       // Normal force of the stance foot between control instants (its jumps at the instants, when
       // the torque changes, are checked by check_contact).
-      const Eigen::Map<const Vec5> dq(x.data() + 5);
-      Vec4 u = s->u_;
-      if (s->opt_.control_period == 0.0 && s->controller_.compute(q, dq, u) != Status::kOk) return -1;
-      Vec5 ddq;
-      Vec2 force;
-      if (s->plant_.forward_dynamics(q, dq, u + s->disturbance_, ddq, force) != Status::kOk) return -1;
-      g[6] = force.y();
+      const Eigen::Map<const VecQ> dq(x.data() + kDof);
+      ControlOutput c;
+      if (s->opt_.control_period == 0.0 && s->controller_.compute(q, dq, c) != Status::kOk) return -1;
+      const VecU& u = s->opt_.control_period == 0.0 ? c.u : s->control_.u;
+      VecQ ddq;
+      Ldlt<kDof> f;
+      if (s->plant_.forward_dynamics_at(tr, dq, u + s->disturbance_, ddq, f) != Status::kOk) return -1;
+      g[6] = s->plant_.stance_force_at(tr, dq, ddq).y();
     }
     return 0;
   }
   static int weights(double t, const double* y, double* w, void* user) noexcept {
     auto* s = static_cast<Simulator*>(user);
-    const Vec10 x = Eigen::Map<const Vec10>(y) + s->offset_.value(t);
+    const VecX x = Eigen::Map<const VecX>(y) + s->offset_.value(t);
     if (!x.allFinite()) return -1;
-    Eigen::Map<Vec10> out(w);
+    Eigen::Map<VecX> out(w);
     out = (s->opt_.rtol * x.cwiseAbs().array() + s->opt_.atol).inverse().matrix();
     return 0;
   }
 };
 
-Simulator::Simulator(const Model& plant, Controller& controller, const SimulationOptions& options)
+Simulator::Simulator(const Model& plant, const Controller& controller, const SimulationOptions& options)
     : plant_(plant),
       controller_(controller),
       opt_((options.validate(), options)),
@@ -115,7 +116,7 @@ Simulator::Simulator(const Model& plant, Controller& controller, const Simulatio
   steps_.reserve(options.steps);
 }
 
-void Simulator::reset(const Vec5& q0, const Vec5& dq0) {
+void Simulator::reset(const VecQ& q0, const VecQ& dq0) {
   if (!q0.allFinite() || !dq0.allFinite()) throw Error("simulation: initial state contains NaN or Inf");
   const Points p = plant_.points(q0);
   if (p.swing_foot.y() < -1e-9)
@@ -150,7 +151,7 @@ void Simulator::end(Outcome o, std::string reason) noexcept {
 }
 
 bool Simulator::sample_control() noexcept {
-  const Status s = controller_.compute(q_, dq_, u_);
+  const Status s = controller_.compute(q_, dq_, control_);
   if (s != Status::kOk) {
     end(Outcome::kSolverFailure, std::string("controller failed: ") + to_string(s));
     return false;
@@ -158,28 +159,28 @@ bool Simulator::sample_control() noexcept {
   return true;
 }
 
-void Simulator::record() noexcept {
+void Simulator::record(double lyapunov) noexcept {
   if (!opt_.record) return;
   traj_.t.push_back(t_);
   traj_.q.push_back(q_);
   traj_.dq.push_back(dq_);
-  traj_.u.push_back(u_);
+  traj_.u.push_back(control_.u);
   traj_.step.push_back(static_cast<int>(steps_.size()));
-  traj_.lyapunov.push_back(controller_.lyapunov());
+  traj_.lyapunov.push_back(lyapunov);
   traj_.hip_x.push_back(foot_x_ + plant_.hip(q_).x());
 }
 
-bool Simulator::plant_rate(const Vec10& x, const Vec4& u, Vec10& dx) noexcept {
-  Vec5 ddq;
-  if (plant_.forward_dynamics(x.head<5>(), x.tail<5>(), u + disturbance_, ddq) != Status::kOk) return false;
-  dx << x.tail<5>(), ddq;
+bool Simulator::plant_rate(const VecX& x, const VecU& u, VecX& dx) noexcept {
+  VecQ ddq;
+  if (plant_.forward_dynamics(x.head<kDof>(), x.tail<kDof>(), u + disturbance_, ddq) != Status::kOk) return false;
+  dx << x.tail<kDof>(), ddq;
   return true;
 }
 
 bool Simulator::check_contact() noexcept {
-  Vec5 ddq;
+  VecQ ddq;
   Vec2 F;
-  if (plant_.forward_dynamics(q_, dq_, u_ + disturbance_, ddq, F) != Status::kOk) {
+  if (plant_.forward_dynamics(q_, dq_, control_.u + disturbance_, ddq, F) != Status::kOk) {
     end(Outcome::kSolverFailure, "plant mass matrix not positive definite");
     return false;
   }
@@ -207,10 +208,11 @@ bool Simulator::contact_admissible(const Vec2& F) noexcept {
   return true;
 }
 
-bool Simulator::absorb_torque_jump(const Vec4& u_before) noexcept {
-  const Model::TorqueStep j = plant_.torque_step(q_, dq_, u_before + disturbance_, u_ + disturbance_);
-  if (j.status != Status::kOk) {
-    end(Outcome::kSolverFailure, std::string("plant dynamics at the torque step: ") + to_string(j.status));
+bool Simulator::absorb_torque_jump(const VecU& u_before) noexcept {
+  Model::TorqueStep j;
+  const Status status = plant_.torque_step(q_, dq_, u_before + disturbance_, control_.u + disturbance_, j);
+  if (status != Status::kOk) {
+    end(Outcome::kSolverFailure, std::string("plant dynamics at the torque step: ") + to_string(status));
     return false;
   }
   if (!contact_admissible(j.stance_force)) return false;
@@ -253,11 +255,13 @@ void Simulator::handle_root(const int* which) noexcept {
 
 void Simulator::apply_impact() noexcept {
   StepRecord rec;
-  Vec4 u_now;
-  const bool ok_before = controller_.compute(q_, dq_, u_now) == Status::kOk;
-  if (ok_before) rec.lyapunov_before = controller_.lyapunov();
-  if (ok_before && opt_.control_period == 0.0) u_ = u_now;  // continuous control: the torque acting now
-  record();  // pre-impact side (with the held torque under a zero-order hold)
+  ControlOutput now;
+  const bool ok_before = controller_.compute(q_, dq_, now) == Status::kOk;
+  if (ok_before) rec.lyapunov_before = now.lyapunov;
+  // Continuous control: the torque acting now. Under the hold the record keeps the held torque;
+  // the Lyapunov value recorded is the one at the pre-impact state.
+  if (ok_before && opt_.control_period == 0.0) control_ = now;
+  record(ok_before ? now.lyapunov : control_.lyapunov);  // pre-impact side (the held torque under a hold)
   rec.index = steps_completed();
   rec.t_start = t_step_start_;
   rec.t_impact = t_;
@@ -265,11 +269,12 @@ void Simulator::apply_impact() noexcept {
   rec.length = plant_.swing_foot(q_).x();
   rec.q_minus = q_;
   rec.dq_minus = dq_;
-  const ImpactResult imp = plant_.impact(q_, dq_);
+  ImpactResult imp;
+  const Status s = plant_.impact(q_, dq_, imp);
   rec.impulse = imp.impulse;
   rec.liftoff_velocity = imp.liftoff_velocity;
   char buf[200];
-  if (imp.status != Status::kOk) {
+  if (s != Status::kOk) {
     end(Outcome::kInvalidImpact, "impact map singular");
     return;
   }
@@ -298,7 +303,7 @@ void Simulator::apply_impact() noexcept {
   t_step_start_ = t_;
   need_reset_ = true;  // the state jumped
   if (!sample_control()) return;
-  rec.lyapunov_after = controller_.lyapunov();
+  rec.lyapunov_after = control_.lyapunov;
   steps_.push_back(rec);
   record();  // post-impact side
   if (steps_completed() >= opt_.steps) {
@@ -316,7 +321,7 @@ Outcome Simulator::advance_to(double t_target) noexcept {
     const double t_grid = zoh ? t_next_sample_ : t_next_output_;
     const bool at_check = t_grid <= t_target;
     const double t_out = at_check ? t_grid : t_target;
-    Eigen::Map<Vec5> xq(x), xdq(x + 5);
+    Eigen::Map<VecQ> xq(x), xdq(x + kDof);
     if (need_reset_) {
       // The torque or the state just jumped (start, impact, new disturbance): a jump of the
       // contact force is no crossing the root function could see, so check it here.
@@ -334,12 +339,13 @@ Outcome Simulator::advance_to(double t_target) noexcept {
       }
       need_reset_ = false;
     }
-    const OdeSolver::Result r = solver_.advance(t_out, x, t_grid);
+    OdeSolver::Result r;
+    const Status s = solver_.advance(t_out, x, t_grid, r);
     t_ = r.t;
-    const Vec10 state = Eigen::Map<const Vec10>(x) + offset_.value(t_);
-    q_ = state.head<5>();
-    dq_ = state.tail<5>();
-    if (r.status != Status::kOk) {
+    const VecX state = Eigen::Map<const VecX>(x) + offset_.value(t_);
+    q_ = state.head<kDof>();
+    dq_ = state.tail<kDof>();
+    if (s != Status::kOk) {
       solver_flag_ = r.flag;
       end(Outcome::kSolverFailure, std::string("CVODE failed (flag ") + std::to_string(r.flag) + "): " + solver_.last_message());
       break;
@@ -352,7 +358,7 @@ Outcome Simulator::advance_to(double t_target) noexcept {
     ++sample_index_;
     if (zoh) {
       t_next_sample_ = static_cast<double>(sample_index_ + 1) * opt_.control_period;
-      const Vec4 u_before = u_;
+      const VecU u_before = control_.u;
       if (!sample_control()) break;
       record();
       if (opt_.restart_at_samples) {
@@ -363,8 +369,8 @@ Outcome Simulator::advance_to(double t_target) noexcept {
       }
     } else {
       t_next_output_ = static_cast<double>(sample_index_ + 1) * opt_.output_period;
-      Vec4 u;
-      if (controller_.compute(q_, dq_, u) == Status::kOk) u_ = u;
+      ControlOutput c;
+      if (controller_.compute(q_, dq_, c) == Status::kOk) control_ = c;
       record();
     }
   }

@@ -36,11 +36,12 @@ ZeroDynamics::ZeroDynamics(const Model& model, const Gait& gait, int panels) : m
 
   HzdAnalysis& r = analysis_;
   const ManifoldPoint end = manifold_point(model_, gait_, b);
-  const ImpactResult unit = model_.impact(end.q, end.dq);  // per unit dtheta-
-  const Vec5 grad_plus = model_.theta_gradient(unit.q_plus);
+  ImpactResult unit;  // per unit dtheta-; a singular impact gives NaN, which fails every test below
+  model_.impact(end.q, end.dq, unit);
+  const VecQ grad_plus = model_.theta_gradient(unit.q_plus);
   const double dtheta_plus = grad_plus.dot(unit.dq_plus);
   const ManifoldPoint start = manifold_point(model_, gait_, a);
-  r.invariance_error = (start.dq.head<4>() - unit.dq_plus.head<4>() / dtheta_plus).cwiseAbs().maxCoeff();
+  r.invariance_error = (start.dq.head<kActuated>() - unit.dq_plus.head<kActuated>() / dtheta_plus).cwiseAbs().maxCoeff();
   const double delta = inertia(a) * dtheta_plus / inertia(b);
   r.delta2 = delta * delta;
   r.w_minus = w_edges_.back();
@@ -74,7 +75,7 @@ ZeroDynamics::ZeroDynamics(const Model& model, const Gait& gait, int panels) : m
     for (size_t i = 0; i + 1 < edges_.size(); ++i) r.period += integrate_time(edges_[i], edges_[i + 1], r.zeta_plus);
     const double dtheta_minus = std::sqrt(2.0 * r.zeta_minus) / inertia(b);
     r.dq_minus = end.dq * dtheta_minus;
-    r.impact = model_.impact(end.q, r.dq_minus);
+    model_.impact(end.q, r.dq_minus, r.impact);
   } else {
     r.dq_minus.setZero();
     r.impact = unit;
@@ -83,12 +84,12 @@ ZeroDynamics::ZeroDynamics(const Model& model, const Gait& gait, int panels) : m
 
 double ZeroDynamics::inertia(double theta) const noexcept {
   const ManifoldPoint m = manifold_point(model_, gait_, theta);
-  return model_.mass_matrix(m.q).row(4).dot(m.dq);
+  return model_.mass_matrix(m.q).row(kUnactuated).dot(m.dq);
 }
 
 double ZeroDynamics::integrand_w(double theta) const noexcept {
   const ManifoldPoint m = manifold_point(model_, gait_, theta);
-  return model_.mass_matrix(m.q).row(4).dot(m.dq) * model_.gravity_vector(m.q)[4];
+  return model_.mass_matrix(m.q).row(kUnactuated).dot(m.dq) * model_.gravity_vector(m.q)[kUnactuated];
 }
 
 double ZeroDynamics::integrate_w(double a, double b) const noexcept {
@@ -117,9 +118,9 @@ double ZeroDynamics::poincare_map(double zeta_minus) const noexcept {
 double ZeroDynamics::acceleration(double theta, double dtheta) const noexcept {
   // Row 5 of M ddq + C dq + G = 0 with dq = q' dtheta, ddq = q' ddtheta + q'' dtheta^2.
   const ManifoldPoint m = manifold_point(model_, gait_, theta);
-  const Vec5 M5 = model_.mass_matrix(m.q).row(4).transpose();
-  const double kappa = M5.dot(m.ddq) + model_.coriolis_vector(m.q, m.dq)[4];
-  return -(dtheta * dtheta * kappa + model_.gravity_vector(m.q)[4]) / M5.dot(m.dq);
+  const VecQ M5 = model_.mass_matrix(m.q).row(kUnactuated).transpose();
+  const double kappa = M5.dot(m.ddq) + model_.coriolis_vector(m.q, m.dq)[kUnactuated];
+  return -(dtheta * dtheta * kappa + model_.gravity_vector(m.q)[kUnactuated]) / M5.dot(m.dq);
 }
 
 GaitSample ZeroDynamics::sample_at(double theta, double time) const noexcept {
@@ -128,14 +129,14 @@ GaitSample ZeroDynamics::sample_at(double theta, double time) const noexcept {
   s.theta = theta;
   s.time = time;
   s.zeta = zeta(theta, analysis_.zeta_plus);
-  const double I = model_.mass_matrix(m.q).row(4).dot(m.dq);
+  const double I = model_.mass_matrix(m.q).row(kUnactuated).dot(m.dq);
   s.dtheta = std::sqrt(std::max(2.0 * s.zeta, 0.0)) / I;
   s.ddtheta = acceleration(theta, s.dtheta);
   s.q = m.q;
   s.dq = m.dq * s.dtheta;
   s.ddq = m.dq * s.ddtheta + m.ddq * (s.dtheta * s.dtheta);
-  const Vec5 tau = model_.mass_matrix(m.q) * s.ddq + model_.coriolis_vector(m.q, s.dq) + model_.gravity_vector(m.q);
-  s.u = tau.head<4>();
+  const VecQ tau = model_.mass_matrix(m.q) * s.ddq + model_.coriolis_vector(m.q, s.dq) + model_.gravity_vector(m.q);
+  s.u = tau.head<kActuated>();
   s.stance_force = model_.stance_force(m.q, s.dq, s.ddq);
   s.swing_foot = model_.swing_foot(m.q);
   return s;

@@ -67,7 +67,7 @@ with a hold; the paper's Fig. 4(b) decrease is reproduced only in the sense that
 
 **Full-order stability.** The fixed point of the closed-loop Poincaré map on the post-impact section
 (continuous control; Newton from the HZD orbit's post-impact state) and the eigenvalues of its 9 × 9
-Jacobian (central differences, `bipedpbc.analysis.analyse_poincare`):
+Jacobian (central differences, `bipedpbc.poincare.analyse_poincare`):
 
 | controller | spectral radius | three largest \\|eigenvalues\\| | \\|P(x*) − x*\\| |
 |---|---|---|---|

@@ -7,9 +7,9 @@
 
 int main() {
   const bipedpbc::Model model = bipedpbc::Model::rabbit();
-  bipedpbc::Vec5 q;  // (q1, q2, q3, q4, q5) rad: mid-step, stance leg slightly behind
+  bipedpbc::VecQ q;  // (q1, q2, q3, q4, q5) rad: mid-step, stance leg slightly behind
   q << -0.1, 0.4, 0.2, 0.3, 0.05;
-  const bipedpbc::Mat5 M = model.mass_matrix(q);
+  const bipedpbc::MatQ M = model.mass_matrix(q);
 
   const Eigen::IOFormat fmt(6, 0, "  ", "\n", "  [", "]");
   std::cout << "bipedpbc " << bipedpbc::kVersion << "\n"
@@ -19,7 +19,7 @@ int main() {
             << "theta(q) = " << model.theta(q) << " rad\n";
 
   // LLT succeeds exactly when the (symmetric) matrix is positive definite.
-  const bool spd = M.isApprox(M.transpose()) && Eigen::LLT<bipedpbc::Mat5>(M).info() == Eigen::Success;
+  const bool spd = M.isApprox(M.transpose()) && Eigen::LLT<bipedpbc::MatQ>(M).info() == Eigen::Success;
   std::cout << "M is " << (spd ? "" : "NOT ") << "symmetric positive definite\n";
   return spd ? 0 : 1;
 }

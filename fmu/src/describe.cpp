@@ -10,6 +10,7 @@
 
 #include "variables.hpp"
 
+using namespace bipedpbc;
 using namespace bipedpbc::fmu;
 
 namespace {
@@ -111,6 +112,12 @@ int main(int argc, char** argv) {
   const char* types[] = {"Controller", "Distribution", "Outcome"};
   for (const char* t : types) {
     o << "    <SimpleType name=\"" << t << "\">\n      <Enumeration>\n";
+    if (std::string(t) == "Controller") {
+      int value = kFirstController;
+      for (const ControllerSpec& law : controller_registry())
+        o << "        <Item name=\"" << fmi_name(law.name) << "\" value=\"" << value++ << "\" description=\""
+          << xml(law.summary.c_str()) << "\"/>\n";
+    }
     for (const EnumItem& e : kEnumItems)
       if (std::string(e.type) == t)
         o << "        <Item name=\"" << e.name << "\" value=\"" << e.value << "\" description=\"" << xml(e.description)
@@ -124,7 +131,8 @@ int main(int argc, char** argv) {
     << "    <Category name=\"logEvents\" description=\"impacts\"/>\n"
     << "    <Category name=\"logAll\" description=\"all of the above\"/>\n"
     << "  </LogCategories>\n"
-    << "  <DefaultExperiment startTime=\"0\" stopTime=\"10\" tolerance=\"1e-08\" stepSize=\"0.001\"/>\n"
+    << "  <DefaultExperiment startTime=\"0\" stopTime=\"10\" tolerance=\"" << number(kDefaults.rtol)
+    << "\" stepSize=\"" << number(kDefaults.control_period) << "\"/>\n"
     << "  <ModelVariables>\n";
   for (std::size_t i = 0; i < kVariableCount; ++i) {
     o << "    <!-- index " << i + 1 << " -->\n";

@@ -4,6 +4,10 @@
 // cannot disagree. Value references are counted per base type (Real; Integer and Enumeration;
 // Boolean), as FMI 2.0 allows.
 #include <cstddef>
+#include <string>
+
+#include "bipedpbc/setup.hpp"
+#include "bipedpbc/simulator.hpp"
 
 namespace bipedpbc::fmu {
 
@@ -27,9 +31,21 @@ enum IntegerRef : unsigned { kController, kSeed, kDistribution, kMaxSteps, kStep
 // Boolean:
 enum BooleanRef : unsigned { kUnilateralContact, kFallen, kBooleanCount };
 
-// Enumeration items (the values match bipedpbc's own enums where there is one).
-enum ControllerKind { kIdaPbc = 1, kPbc = 2, kIoLin = 3 };
-enum DistributionKind { kSigns = 1, kUniform = 2 };
+// Enumeration items. Controller k is entry k - 1 of bipedpbc::controller_registry(), named by
+// fmi_name(); Distribution and Outcome are bipedpbc's own enum values.
+enum ControllerKind { kFirstController = 1 };
+enum DistributionKind { kSigns = static_cast<int>(Uncertainty::kSigns), kUniform = static_cast<int>(Uncertainty::kUniform) };
+
+// Start values: the library's defaults. A gain parameter is named <law>.<gain> (value times I) or
+// <law>.omega (the law's tuning rate), with <law> the registry name; walker.cpp reads them so.
+inline constexpr SimulationOptions kDefaults{};
+inline constexpr double kRate = kDefaultRate;
+
+/// A registry name as an FMI identifier: "ida-pbc" -> "ida_pbc".
+inline std::string fmi_name(std::string name) {
+  for (char& c : name) c = c == '-' ? '_' : c;
+  return name;
+}
 
 struct Variable {
   const char* name;
@@ -44,29 +60,29 @@ struct Variable {
 
 // clang-format off
 inline constexpr Variable kVariables[] = {
-  {"controller", Type::kEnumeration, Causality::kParameter, kController, kIdaPbc, "", "Controller", "walking controller"},
-  {"ida_pbc.R1", Type::kReal, Causality::kParameter, kR1, 200, "", "", "IDA-PBC gain R1 = value * I (4)"},
-  {"ida_pbc.R2", Type::kReal, Causality::kParameter, kR2, 200, "", "", "IDA-PBC gain R2 = value * I (4)"},
-  {"pbc.omega", Type::kReal, Causality::kParameter, kOmega, 200, "rad/s", "",
+  {"controller", Type::kEnumeration, Causality::kParameter, kController, kFirstController, "", "Controller", "walking controller"},
+  {"ida_pbc.R1", Type::kReal, Causality::kParameter, kR1, kRate, "", "", "IDA-PBC gain R1 = value * I (4)"},
+  {"ida_pbc.R2", Type::kReal, Causality::kParameter, kR2, kRate, "", "", "IDA-PBC gain R2 = value * I (4)"},
+  {"pbc.omega", Type::kReal, Causality::kParameter, kOmega, kRate, "rad/s", "",
    "[6] gains Kp = omega^2 Mbar*, Kd = 2 omega Mbar*, Mbar* the reduced inertia at mid-step (nominal robot)"},
-  {"io_lin.Kp", Type::kReal, Causality::kParameter, kKp, 40000, "", "", "IO-linearization gain Kp = value * I (4), 1/s^2"},
-  {"io_lin.Kd", Type::kReal, Causality::kParameter, kKd, 400, "", "", "IO-linearization gain Kd = value * I (4), 1/s"},
+  {"io_lin.Kp", Type::kReal, Causality::kParameter, kKp, kRate * kRate, "", "", "IO-linearization gain Kp = value * I (4), 1/s^2"},
+  {"io_lin.Kd", Type::kReal, Causality::kParameter, kKd, 2 * kRate, "", "", "IO-linearization gain Kd = value * I (4), 1/s"},
   {"uncertainty.fraction", Type::kReal, Causality::kParameter, kUncertainty, 0, "", "",
    "controller-model error: masses, inertias and CoM distances scaled by (1 + fraction s_i), fraction in [0, 1)"},
   {"uncertainty.seed", Type::kInteger, Causality::kParameter, kSeed, 0, "", "", "seed of the s_i draws (>= 0)"},
   {"uncertainty.distribution", Type::kEnumeration, Causality::kParameter, kDistribution, kSigns, "", "Distribution",
    "how the s_i are drawn"},
-  {"control_period", Type::kReal, Causality::kParameter, kControlPeriod, 1e-3, "s", "",
+  {"control_period", Type::kReal, Causality::kParameter, kControlPeriod, kDefaults.control_period, "s", "",
    "controller sampling period (zero-order hold); 0 = continuous control"},
-  {"q_offset[1]", Type::kReal, Causality::kParameter, kQOffset + 0, 0.02, "rad", "", "initial offset of q1 from the gait at theta+"},
-  {"q_offset[2]", Type::kReal, Causality::kParameter, kQOffset + 1, -0.02, "rad", "", "initial offset of q2 from the gait at theta+"},
-  {"q_offset[3]", Type::kReal, Causality::kParameter, kQOffset + 2, 0.03, "rad", "", "initial offset of q3 from the gait at theta+"},
-  {"q_offset[4]", Type::kReal, Causality::kParameter, kQOffset + 3, 0.05, "rad", "", "initial offset of q4 from the gait at theta+"},
-  {"velocity_scale", Type::kReal, Causality::kParameter, kVelocityScale, 0.9, "", "",
+  {"q_offset[1]", Type::kReal, Causality::kParameter, kQOffset + 0, kCaseStudyQOffset[0], "rad", "", "initial offset of q1 from the gait at theta+"},
+  {"q_offset[2]", Type::kReal, Causality::kParameter, kQOffset + 1, kCaseStudyQOffset[1], "rad", "", "initial offset of q2 from the gait at theta+"},
+  {"q_offset[3]", Type::kReal, Causality::kParameter, kQOffset + 2, kCaseStudyQOffset[2], "rad", "", "initial offset of q3 from the gait at theta+"},
+  {"q_offset[4]", Type::kReal, Causality::kParameter, kQOffset + 3, kCaseStudyQOffset[3], "rad", "", "initial offset of q4 from the gait at theta+"},
+  {"velocity_scale", Type::kReal, Causality::kParameter, kVelocityScale, kCaseStudyVelocityScale, "", "",
    "initial velocity = velocity_scale * the orbit's velocity at theta+"},
   {"max_steps", Type::kInteger, Causality::kParameter, kMaxSteps, 1000, "", "",
    "the simulation terminates after this many steps (1 to 100000)"},
-  {"unilateral_contact", Type::kBoolean, Causality::kParameter, kUnilateralContact, 1, "", "",
+  {"unilateral_contact", Type::kBoolean, Causality::kParameter, kUnilateralContact, kDefaults.unilateral_contact, "", "",
    "a stance foot that would need to pull on the ground is a fall"},
   {"tau_disturbance[1]", Type::kReal, Causality::kInput, kTau + 0, 0, "N.m", "", "disturbance torque added on joint 1 (stance hip)"},
   {"tau_disturbance[2]", Type::kReal, Causality::kInput, kTau + 1, 0, "N.m", "", "disturbance torque added on joint 2 (swing hip)"},
@@ -108,9 +124,7 @@ struct EnumItem {
   const char* description;
 };
 inline constexpr EnumItem kEnumItems[] = {
-  {"Controller", "ida_pbc", kIdaPbc, "the paper's IDA-PBC tracking controller"},
-  {"Controller", "pbc", kPbc, "passivity-based HZD controller of [6] (Sadeghian et al. 2017)"},
-  {"Controller", "io_lin", kIoLin, "HZD input-output linearization with PD"},
+  // Controller: the registry's laws, written by describe.cpp.
   {"Distribution", "signs", kSigns, "s_i = +1 or -1"},
   {"Distribution", "uniform", kUniform, "s_i uniform in [-1, 1]"},
   // Same values as bipedpbc::Outcome.
@@ -120,13 +134,5 @@ inline constexpr EnumItem kEnumItems[] = {
   {"Outcome", "invalid_impact", 3, "an impact was physically impossible"},
   {"Outcome", "solver_failure", 4, "the integrator or the controller failed"},
 };
-
-/// The variable of `type` (Enumeration counts as Integer) with value reference `ref`, or nullptr.
-inline const Variable* find_variable(Type type, unsigned ref) noexcept {
-  auto base = [](Type t) { return t == Type::kEnumeration ? Type::kInteger : t; };
-  for (const Variable& v : kVariables)
-    if (base(v.type) == base(type) && v.ref == ref) return &v;
-  return nullptr;
-}
 
 }  // namespace bipedpbc::fmu

@@ -8,8 +8,7 @@
 #include <cstring>
 #include <utility>
 
-#include "bipedpbc/tuning.hpp"
-#include "bipedpbc/zero_dynamics.hpp"
+#include "bipedpbc/setup.hpp"
 
 #ifndef BIPEDPBC_FMU_GAIT
 #error "BIPEDPBC_FMU_GAIT (the gait file name in resources/) must be defined"
@@ -77,16 +76,21 @@ void check_arrays(const void* vr, const void* value, size_t n, const char* fn) {
   if (n > 0 && (!vr || !value)) throw Error(std::string(fn) + ": NULL array with nvr = " + std::to_string(n));
 }
 
-std::unique_ptr<Controller> make_controller(int kind, const Model& model, const Gait& gait, const double* real,
-                                            const PdGains& pbc) {
-  switch (kind) {
-    case kIdaPbc:
-      return std::make_unique<IdaPbc>(model, gait, real[kR1] * Mat4::Identity(), real[kR2] * Mat4::Identity());
-    case kPbc: return std::make_unique<PassivityHzd>(model, gait, pbc.Kp, pbc.Kd);
-    case kIoLin:
-      return std::make_unique<IoLinearization>(model, gait, real[kKp] * Mat4::Identity(), real[kKd] * Mat4::Identity());
-    default: throw Error("controller must be 1 (ida_pbc), 2 (pbc) or 3 (io_lin)");
+// The law of the `controller` enumeration value, with its gains from the parameters named
+// <law>.<gain> (value times I) and <law>.omega (its tuning rate); the rest at their defaults.
+std::unique_ptr<Controller> build_controller(int kind, const Model& model, const Gait& gait, const double* real) {
+  const ControllerSpec& spec = controller_registry().at(static_cast<size_t>(kind - kFirstController));
+  const std::string prefix = fmi_name(spec.name) + ".";
+  double rate = kDefaultRate;
+  for (const Variable& v : kVariables)
+    if (v.type == Type::kReal && prefix + "omega" == v.name) rate = real[v.ref];
+  Gains gains = spec.gains_at(gait, rate);
+  for (const Variable& v : kVariables) {
+    const std::string name = v.name;
+    if (v.type == Type::kReal && name.compare(0, prefix.size(), prefix) == 0 && gains.count(name.substr(prefix.size())))
+      gains[name.substr(prefix.size())] = real[v.ref] * MatU::Identity();
   }
+  return spec.make(model, gait, gains);
 }
 
 }  // namespace
@@ -146,7 +150,6 @@ struct Walker::Run {
   explicit Run(const Parameters& p) : plant(p) {}
   Model plant;
   std::unique_ptr<Controller> controller;
-  std::unique_ptr<Controller> monitor;  // evaluates the Lyapunov output between samples
   std::unique_ptr<Simulator> sim;
 };
 
@@ -167,7 +170,7 @@ void Walker::defaults() {
     else integer_[v.ref] = static_cast<int>(v.start);
   }
   start_time_ = stop_time_ = 0.0;
-  tolerance_ = 1e-8;
+  tolerance_ = kDefaults.rtol;
   stop_defined_ = terminated_ = false;
   dirty_ = true;
   run_.reset();
@@ -216,7 +219,7 @@ fmi2Status Walker::setup_experiment(bool tolerance_defined, double tolerance, do
   stop_defined_ = stop_defined;
   stop_time_ = stop;
   // The CVODE tolerances (relative and absolute), as bp.simulate(rtol=tol, atol=tol).
-  tolerance_ = tolerance_defined ? tolerance : 1e-8;
+  tolerance_ = tolerance_defined ? tolerance : kDefaults.rtol;
   dirty_ = true;
   return fmi2OK;
 }
@@ -253,13 +256,9 @@ void Walker::ensure_built() {
 void Walker::build() {
   run_.reset();
   auto run = std::make_unique<Run>(gait_.parameters);
-  const Uncertainty distribution = integer_[kDistribution] == kSigns ? Uncertainty::kSigns : Uncertainty::kUniform;
   const Model model(gait_.parameters.perturbed(real_[kUncertainty], static_cast<std::uint64_t>(integer_[kSeed]),
-                                               distribution));
-  const int kind = integer_[kController];
-  const PdGains pbc = kind == kPbc ? pbc_gains(gait_, real_[kOmega]) : PdGains{};
-  run->controller = make_controller(kind, model, gait_, real_, pbc);
-  run->monitor = make_controller(kind, model, gait_, real_, pbc);
+                                               static_cast<Uncertainty>(integer_[kDistribution])));
+  run->controller = build_controller(integer_[kController], model, gait_, real_);
 
   SimulationOptions opt;
   opt.control_period = real_[kControlPeriod];
@@ -268,14 +267,10 @@ void Walker::build() {
   opt.unilateral_contact = boolean_[kUnilateralContact];
   opt.record = false;  // the importer records what it needs
   run->sim = std::make_unique<Simulator>(run->plant, *run->controller, opt);
-
-  // The case studies' off-orbit start (bipedpbc.simulation.off_orbit_state): right after an
-  // impact at theta+, joints offset from the gait, velocity scaled from the orbit's.
-  const GaitSample s = ZeroDynamics(run->plant, gait_).sample_at(gait_.theta_plus);
-  Vec5 q0 = s.q;
-  for (int i = 0; i < 4; ++i) q0[i] += real_[kQOffset + i];
-  const Vec5 dq0 = s.dq * real_[kVelocityScale];
-  run->sim->reset(q0, dq0);
+  VecU q_offset;
+  for (int i = 0; i < kActuated; ++i) q_offset[i] = real_[kQOffset + i];
+  const State start = off_orbit_state(run->plant, gait_, q_offset, real_[kVelocityScale]);
+  run->sim->reset(start.q, start.dq);
 
   run_ = std::move(run);
   dirty_ = false;
@@ -286,16 +281,16 @@ void Walker::build() {
 void Walker::update_outputs() noexcept {
   if (!run_) return;
   const Simulator& sim = *run_->sim;
-  const Vec5& q = sim.q();
-  const Vec5& dq = sim.dq();
-  for (int i = 0; i < 5; ++i) {
+  const VecQ& q = sim.q();
+  const VecQ& dq = sim.dq();
+  for (int i = 0; i < kDof; ++i) {
     real_[kQ + i] = q[i];
     real_[kDq + i] = dq[i];
   }
-  for (int i = 0; i < 4; ++i) real_[kU + i] = sim.u()[i];
+  for (int i = 0; i < kActuated; ++i) real_[kU + i] = sim.u()[i];
   real_[kTheta] = run_->plant.theta(q);
-  Vec4 u;
-  if (run_->monitor->compute(q, dq, u) == Status::kOk) real_[kLyapunov] = run_->monitor->lyapunov();
+  ControlOutput now;  // the Lyapunov value at the current state, between samples too
+  if (run_->controller->compute(q, dq, now) == Status::kOk) real_[kLyapunov] = now.lyapunov;
   const int steps = sim.steps_completed();
   integer_[kStepCount] = steps;
   real_[kLastPeriod] = steps > 0 ? sim.steps().back().period : 0.0;
@@ -338,8 +333,8 @@ fmi2Status Walker::do_step(double t, double h) {
   const double k = std::round(target / grid);
   if (std::abs(target - k * grid) <= tol) target = k * grid;
 
-  Vec4 tau;
-  for (int i = 0; i < 4; ++i) tau[i] = real_[kTau + i];
+  VecU tau;
+  for (int i = 0; i < kActuated; ++i) tau[i] = real_[kTau + i];
   sim.set_disturbance(tau);
   const int steps_before = sim.steps_completed();
   const Outcome outcome = sim.advance_to(target);
@@ -456,7 +451,8 @@ fmi2Status Walker::set_integer(const fmi2ValueReference vr[], size_t n, const fm
     const Variable& v = variable(Type::kInteger, vr[i], "fmi2SetInteger");
     check_settable(v, "fmi2SetInteger");
     const int x = value[i];
-    const bool ok = v.ref == kController     ? (x == kIdaPbc || x == kPbc || x == kIoLin)
+    const int laws = static_cast<int>(controller_registry().size());
+    const bool ok = v.ref == kController     ? (x >= kFirstController && x < kFirstController + laws)
                     : v.ref == kDistribution ? (x == kSigns || x == kUniform)
                     : v.ref == kSeed         ? x >= 0
                     : v.ref == kMaxSteps     ? (x >= 1 && x <= kMaxStepsLimit)

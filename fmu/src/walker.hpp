@@ -72,7 +72,7 @@ class Walker {
   double real_[kRealCount] = {};
   int integer_[kIntegerCount] = {};
   bool boolean_[kBooleanCount] = {};
-  double start_time_ = 0.0, stop_time_ = 0.0, tolerance_ = 1e-8;
+  double start_time_ = 0.0, stop_time_ = 0.0, tolerance_ = kDefaults.rtol;
   bool stop_defined_ = false, terminated_ = false;
   bool dirty_ = true;  // a parameter changed since the last build
   std::unique_ptr<Run> run_;

@@ -18,7 +18,7 @@ Eigen::MatrixXd matrix(const py::handle& obj, const char* name, int rows, int co
 /// Reads a finite float.
 double scalar(const py::handle& obj, const char* name);
 
-inline Vec5 vec5(const py::handle& obj, const char* name) { return vector(obj, name, 5); }
-inline Vec4 vec4(const py::handle& obj, const char* name) { return vector(obj, name, 4); }
+inline VecQ vec_q(const py::handle& obj, const char* name) { return vector(obj, name, kDof); }
+inline VecU vec_u(const py::handle& obj, const char* name) { return vector(obj, name, kActuated); }
 
 }  // namespace bipedpbc::py_convert

@@ -16,7 +16,8 @@ PYBIND11_MODULE(_core, m) {
   m.doc() = "bipedpbc compiled core: biped model, port-Hamiltonian form";
   m.attr("__version__") = bipedpbc::kVersion;
   // bipedpbc::Error (bad parameters, files, gains) surfaces as bipedpbc.Error, a ValueError.
-  py::register_exception<bipedpbc::Error>(m, "Error", PyExc_ValueError);
+  py::register_exception<bipedpbc::Error>(m, "Error", PyExc_ValueError).doc() =
+      "Bad parameters, files, gains or options, raised by the library (a ValueError).";
   bipedpbc::bindings::bind_model(m);
   bipedpbc::bindings::bind_gait(m);
   bipedpbc::bindings::bind_control(m);

@@ -7,6 +7,7 @@ live in this package.
 from importlib import resources as _resources
 
 from ._core import (  # noqa: F401
+    ControlOutput,
     Controller,
     Error,
     Gait,
@@ -17,6 +18,7 @@ from ._core import (  # noqa: F401
     Link,
     Model,
     Outcome,
+    OutputPd,
     Parameters,
     PassivityHzd,
     PhForm,
@@ -35,15 +37,15 @@ DEFAULT_GAIT_FILE = "rabbit_T0.5_S0.4.json"
 def _default_gait() -> Gait:
     """The shipped optimized RABBIT gait (T = 0.5 s, S = 0.4 m); docs/gait.md reports on it."""
     with _resources.as_file(_resources.files(__name__) / "data" / DEFAULT_GAIT_FILE) as path:
-        return Gait.load(path)
+        return Gait.load(path)  # Gait.default() (bound in _core) calls this
 
-
-Gait.default = staticmethod(_default_gait)
 
 from .simulation import (  # noqa: E402
-    CONTROLLERS, DEFAULT_GAINS, SimulationResult, make_controller, off_orbit_state, orbit_state, simulate)
+    CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, CONTROLLERS, DEFAULT_RATE, REGISTRY, SimulationResult,
+    controller_gains, make_controller, off_orbit_state, orbit_state, simulate)
 
-__all__ = ["Controller", "Error", "Gait", "HzdAnalysis", "IdaPbc", "ImpactResult", "IoLinearization", "Link",
-           "Model", "Outcome", "Parameters", "PassivityHzd", "PhForm", "SimulationOptions", "Simulator", "Status",
-           "StepRecord", "ZeroDynamics", "__version__", "bezier", "CONTROLLERS", "DEFAULT_GAINS", "SimulationResult",
-           "make_controller", "off_orbit_state", "orbit_state", "simulate"]
+__all__ = ["ControlOutput", "Controller", "Error", "Gait", "HzdAnalysis", "IdaPbc", "ImpactResult", "IoLinearization",
+           "Link", "Model", "Outcome", "OutputPd", "Parameters", "PassivityHzd", "PhForm", "SimulationOptions", "Simulator", "Status",
+           "StepRecord", "ZeroDynamics", "__version__", "bezier", "CASE_STUDY_Q_OFFSET", "CASE_STUDY_VELOCITY_SCALE",
+           "CONTROLLERS", "DEFAULT_RATE", "REGISTRY", "SimulationResult", "controller_gains", "make_controller",
+           "off_orbit_state", "orbit_state", "simulate"]

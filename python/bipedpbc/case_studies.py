@@ -8,9 +8,11 @@ from typing import Callable, Optional
 import numpy as np
 
 from ._core import Gait, Model
-from .analysis import analyse_poincare
-from .plots import case_study_figures
-from .simulation import CONTROLLERS, DEFAULT_GAINS, Q_OFFSET, VELOCITY_SCALE, make_controller, simulate
+from .poincare import analyse_poincare
+from .plots import case_study_figures, lyapunov_figure, tracking_errors
+from .simulation import (CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, CONTROLLERS, DEFAULT_RATE, REGISTRY,
+                         make_controller, simulate)
+from .studies import run_case
 
 
 def decay_rate(t: np.ndarray, value: np.ndarray, lo: float = 1e-6) -> float:
@@ -41,9 +43,8 @@ def case_study_1(outdir: Path, gait: Optional[Gait] = None, steps: int = 20, poi
     gait = gait or Gait.default()
     model = Model(gait.parameters)
     outdir = Path(outdir)
-    report = {"initial_condition": {"q_offset": list(Q_OFFSET), "velocity_scale": VELOCITY_SCALE},
-              "gains": {k: {g: (v if isinstance(v, float) else "default") for g, v in d.items()}
-                        for k, d in DEFAULT_GAINS.items()},
+    report = {"initial_condition": {"q_offset": list(CASE_STUDY_Q_OFFSET), "velocity_scale": CASE_STUDY_VELOCITY_SCALE},
+              "gains": {spec["name"]: {"rate": DEFAULT_RATE, "gains": spec["rate"]} for spec in REGISTRY},
               "controllers": {}}
     for name in CONTROLLERS:
         entry = {}
@@ -77,6 +78,8 @@ CASE2_SEED = 1  # the uncertainty draw of case study II (signs protocol); the sw
 # depends on the unpublished gains of [6].
 WEAK_PBC_GAINS = {"Kp": 400.0, "Kd": 40.0}
 CASE2_CONTROLLERS = ("ida-pbc", "pbc", "pbc-weak")
+# the columns of run_case's row that case study II reports (beside the Lyapunov values at impacts)
+CASE2_FIELDS = ("status", "reason", "steps", "success", "period_error", "length_error", "lyapunov_settled")
 
 
 def case_study_2(outdir: Path, gait: Optional[Gait] = None, fractions=(0.1, 0.2, 0.3, 0.4), seed: int = CASE2_SEED,
@@ -84,13 +87,9 @@ def case_study_2(outdir: Path, gait: Optional[Gait] = None, fractions=(0.1, 0.2,
                  say: Callable[[str], None] = print, figure_prefix: str = "") -> dict:
     """IDA-PBC and [6] (tuned gains, and weak ones) with the case-study-I gains against a wrong
     controller model, at each fraction and then in steps of 0.1 beyond the last one until IDA-PBC
-    and tuned [6] both fail (or 0.9). Writes the paper's Fig. 7 (H_d of IDA-PBC at 40 %) and
-    Fig. 8 (V of [6] at 40 %, for both gain sets)."""
-    from .plots import lyapunov_figure, tracking_errors
-    from .studies import judge, uncertain_model
-
-    gait = gait or Gait.default()
-    plant = Model(gait.parameters)
+    and tuned [6] both fail (or 0.9). Each run is a studies.run_case. Writes the paper's Fig. 7
+    (H_d of IDA-PBC at 40 %) and Fig. 8 (V of [6] at 40 %, for both gain sets)."""
+    gait_json = (gait or Gait.default()).to_json()  # run_case takes the gait as its file text
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     todo = list(fractions)
@@ -101,17 +100,17 @@ def case_study_2(outdir: Path, gait: Optional[Gait] = None, fractions=(0.1, 0.2,
         failed = 0
         for name in CASE2_CONTROLLERS:
             base, gains = ("pbc", WEAK_PBC_GAINS) if name == "pbc-weak" else (name, {})
-            controller = make_controller(base, uncertain_model(gait.parameters, frac, seed), gait, **gains)
-            result = simulate(controller, plant=plant, steps=steps, unilateral_contact=unilateral_contact)
-            verdict = judge(result.steps, steps, gait)
+            run, result, controller = run_case(base, frac, seed, steps=steps, unilateral_contact=unilateral_contact,
+                                               gait_json=gait_json, gains=gains, return_result=True)
+            if result is None:
+                raise ValueError(run["reason"])  # no valid controller model at this fraction
             lyap = [s["lyapunov_at_impact"] for s in result.steps]
-            rows.append({"controller": name, "fraction": frac, "status": result.status, "reason": result.reason,
-                         "steps": len(result.steps), **verdict,
+            rows.append({"controller": name, "fraction": frac, **{k: run[k] for k in CASE2_FIELDS},
                          "lyapunov_at_impacts": lyap,
                          "increases_at_impacts": [i + 2 for i in range(len(lyap) - 1) if lyap[i + 1] > lyap[i] * 1.001]})
-            failed += name != "pbc-weak" and not verdict["success"]
-            say(f"  case study II, {name:7s} at {100 * frac:3.0f} %: {result.status}, {len(result.steps)} steps, "
-                f"success {verdict['success']}")
+            failed += name != "pbc-weak" and not run["success"]
+            say(f"  case study II, {name:7s} at {100 * frac:3.0f} %: {run['status']}, {run['steps']} steps, "
+                f"success {run['success']}")
             if abs(frac - 0.4) < 1e-9:
                 fig = figure_prefix + {"ida-pbc": "fig7_ida_pbc_40", "pbc": "fig8_pbc_40",
                                        "pbc-weak": "fig8_pbc_weak_gains_40"}[name]

@@ -9,7 +9,10 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from ._core import Error, Model, Parameters
+from ._core import Error, Model, Parameters, SimulationOptions
+from .simulation import CONTROLLERS, REGISTRY
+
+_DEFAULTS = SimulationOptions()  # the library's simulation defaults, shown in --help
 
 # A mid-stance configuration (q1..q5), knees slightly bent, used for drawings and summaries.
 MID_STANCE = np.array([0.25, -0.05, 0.3, 0.6, 0.1])
@@ -133,12 +136,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="gait.json", help="output gait file (default gait.json)")
     p.set_defaults(func=cmd_design_gait)
     p = sub.add_parser("simulate", help="simulate the closed-loop walker")
-    p.add_argument("--controller", choices=["ida-pbc", "pbc", "io-lin"], default="ida-pbc")
-    p.add_argument("--steps", type=int, default=20)
+    p.add_argument("--controller", choices=CONTROLLERS, default=CONTROLLERS[0],
+                   help="; ".join(f"{s['name']}: {s['summary']}" for s in REGISTRY) + f" (default {CONTROLLERS[0]})")
+    p.add_argument("--steps", type=int, default=_DEFAULTS.steps, help=f"steps to walk (default {_DEFAULTS.steps})")
     p.add_argument("--uncertainty", type=float, default=0.0, metavar="D",
                    help="relative error of the controller's model parameters (e.g. 0.4)")
     p.add_argument("--seed", type=int, default=0, metavar="K", help="seed of the uncertainty draw")
-    p.add_argument("--control-period", type=float, default=1e-3, help="zero-order hold [s]; 0 = continuous")
+    p.add_argument("--control-period", type=float, default=_DEFAULTS.control_period,
+                   help=f"zero-order hold [s]; 0 = continuous (default {_DEFAULTS.control_period})")
     p.add_argument("--gait", metavar="FILE", help="gait file (default: the shipped RABBIT gait)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--out", required=True, help="output folder")

@@ -59,6 +59,23 @@ def save_robot_png(model: Model, q: Sequence[float], path: Path, title: Optional
     return path
 
 
+def _finish(ax, xlabel: str, ylabel: str, title: str) -> None:
+    """Labels, grid and legend of a single-axis figure."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+
+
+def _save(fig, path: Path) -> Path:
+    plt = _pyplot()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def gait_figures(model: Model, gait, outdir: Path, prefix: str = "gait") -> dict:
     """Figures of a gait on its periodic orbit: virtual constraints h_d(theta), joint torques,
     ground reaction and friction use, swing-foot path, and stick-figure snapshots of one step.
@@ -78,28 +95,14 @@ def gait_figures(model: Model, gait, outdir: Path, prefix: str = "gait") -> dict
     for i in range(4):
         ax.plot(th, d["q"][:, i], label=names[i])
     ax.plot(th, d["q"][:, 4], "k--", label="q5 (torso)")
-    ax.set_xlabel("θ [rad]")
-    ax.set_ylabel("angle [rad]")
-    ax.set_title("Virtual constraints h_d(θ) over one step")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    paths["constraints"] = outdir / f"{prefix}_constraints.png"
-    fig.savefig(paths["constraints"], dpi=110)
-    plt.close(fig)
+    _finish(ax, "θ [rad]", "angle [rad]", "Virtual constraints h_d(θ) over one step")
+    paths["constraints"] = _save(fig, outdir / f"{prefix}_constraints.png")
 
     fig, ax = plt.subplots(figsize=(6, 3.8))
     for i in range(4):
         ax.plot(t, d["u"][:, i], label=["u1 stance hip", "u2 swing hip", "u3 stance knee", "u4 swing knee"][i])
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("torque [N m]")
-    ax.set_title("Joint torques on the periodic orbit")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    paths["torques"] = outdir / f"{prefix}_torques.png"
-    fig.savefig(paths["torques"], dpi=110)
-    plt.close(fig)
+    _finish(ax, "t [s]", "torque [N m]", "Joint torques on the periodic orbit")
+    paths["torques"] = _save(fig, outdir / f"{prefix}_torques.png")
 
     F = d["stance_force"]
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6, 5), sharex=True)
@@ -137,18 +140,14 @@ def gait_figures(model: Model, gait, outdir: Path, prefix: str = "gait") -> dict
 
 
 def tracking_errors(controller, q: np.ndarray, dq: np.ndarray) -> dict:
-    """Per-sample q~ (= y), p~ (IDA-PBC only) and the Lyapunov value, evaluated by the
-    controller itself at the recorded states."""
-    n = len(q)
-    out = {"q_tilde": np.zeros((n, 4)), "p_tilde": np.full((n, 4), np.nan), "lyapunov": np.zeros(n)}
-    has_p = hasattr(controller, "p_tilde")
-    for i in range(n):
-        controller.torque(q[i], dq[i])
-        out["q_tilde"][i] = controller.output
-        out["lyapunov"][i] = controller.lyapunov
-        if has_p:
-            out["p_tilde"][i] = controller.p_tilde
-    return out
+    """Per-sample q~ (= y), p~ (IDA-PBC only, NaN for the others) and the Lyapunov value,
+    evaluated by the controller itself at the recorded states."""
+    outs = [controller.compute(qi, dqi) for qi, dqi in zip(q, dq)]
+    p_tilde = np.array([o.p_tilde for o in outs]).reshape(len(outs), 4)
+    if controller.name != "ida-pbc":
+        p_tilde[:] = np.nan
+    return {"q_tilde": np.array([o.y for o in outs]).reshape(len(outs), 4), "p_tilde": p_tilde,
+            "lyapunov": np.array([o.lyapunov for o in outs])}
 
 
 def _first_steps(result, n_steps: int) -> np.ndarray:

@@ -1,79 +1,36 @@
-"""Closed-loop simulation from Python: controller construction by name, initial states, and
-`simulate`, which runs the C++ hybrid simulator (CVODE, impacts by root-finding) and returns
-numpy arrays plus per-step records. `SimulationResult.save` writes the files of DESIGN §6:
-summary.json and trajectory.npz."""
+"""Closed-loop simulation from Python: `simulate` runs the C++ hybrid simulator (CVODE, impacts by
+root-finding) and returns numpy arrays plus per-step records; `SimulationResult.save` writes
+summary.json and trajectory.npz (docs/files.md). Controllers by name, their default gains and the
+case-study start come from the library's setup layer (bipedpbc/setup.hpp), the simulation defaults
+from its SimulationOptions: nothing here restates them."""
 from __future__ import annotations
 
 import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, List, Optional
 
 import numpy as np
 
 from . import _core
-from ._core import (Controller, Gait, IdaPbc, IoLinearization, Model, Outcome, PassivityHzd,
-                    SimulationOptions, Simulator, ZeroDynamics)
+from ._core import (CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, DEFAULT_RATE, PBC_OMEGA, Controller, Gait,
+                    Model, SimulationOptions, Simulator, controller_gains, off_orbit_state, orbit_state, pbc_gains)
 
-CONTROLLERS = ("ida-pbc", "pbc", "io-lin")
+#: The built-in laws, in the registry's order: name, summary, gain names, what the tuning rate sets.
+REGISTRY: List[dict] = _core.controller_registry()
+CONTROLLERS = tuple(spec["name"] for spec in REGISTRY)
+_DEFAULTS = SimulationOptions()
 
-# Default gains. IDA-PBC: the paper's R1 = R2 = 200 I. The two reference controllers are tuned
-# for nominal behaviour similar to IDA-PBC: the output error falls 100x in the same ~35 ms of the
-# first step (docs/controllers.md). IO-lin: double pole at -200 (Kp = 200^2, Kd = 2*200).
-# [6]: Kp = w^2 Mbar*, Kd = 2 w Mbar* with w = 200 rad/s and Mbar* the reduced inertia at the
-# gait's mid-step on the nominal robot, so that Mbar ddy + Kd dy + Kp y = 0 has the same poles.
-PBC_OMEGA = _core.PBC_OMEGA
-DEFAULT_GAINS: Dict[str, Dict[str, object]] = {
-    "ida-pbc": {"R1": 200.0, "R2": 200.0},
-    "pbc": {"Kp": None, "Kd": None},   # None: from PBC_OMEGA and the gait (pbc_gains)
-    "io-lin": {"Kp": 40000.0, "Kd": 400.0},
-}
-
-
-def pbc_gains(gait: Gait, omega: float = PBC_OMEGA):
-    """(Kp, Kd) = (w^2 Mbar*, 2 w Mbar*), Mbar* = M_aa - M_au M_ua / M_uu at the gait's mid-step
-    configuration of the robot the gait was designed for (the library's bipedpbc::pbc_gains)."""
-    return _core.pbc_gains(gait, omega)
-
-
-# Case study I initial condition (docs/case_study_1.md): start right after an impact at theta+,
-# joints off the gait by Q_OFFSET (rad) and the velocity at VELOCITY_SCALE times the orbit's.
-Q_OFFSET = (0.02, -0.02, 0.03, 0.05)
-VELOCITY_SCALE = 0.9
+__all__ = ["CASE_STUDY_Q_OFFSET", "CASE_STUDY_VELOCITY_SCALE", "CONTROLLERS", "DEFAULT_RATE", "PBC_OMEGA", "REGISTRY",
+           "SimulationResult", "controller_gains", "make_controller", "off_orbit_state", "orbit_state", "pbc_gains",
+           "simulate"]
 
 
 def make_controller(name: str, model: Model, gait: Gait, **gains) -> Controller:
-    """Builds a controller by its command-line name with DEFAULT_GAINS, overridden by `gains`."""
-    if name not in CONTROLLERS:
-        raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
-    unknown = set(gains) - set(DEFAULT_GAINS[name])
-    if unknown:
-        raise ValueError(f"controller {name} has no gain(s) {sorted(unknown)}; its gains are {sorted(DEFAULT_GAINS[name])}")
-    g = {**DEFAULT_GAINS[name], **gains}
-    if name == "ida-pbc":
-        return IdaPbc(model, gait, g["R1"], g["R2"])
-    if name == "pbc":
-        if g["Kp"] is None or g["Kd"] is None:
-            kp, kd = pbc_gains(gait)
-            g["Kp"] = kp if g["Kp"] is None else g["Kp"]
-            g["Kd"] = kd if g["Kd"] is None else g["Kd"]
-        return PassivityHzd(model, gait, g["Kp"], g["Kd"])
-    return IoLinearization(model, gait, g["Kp"], g["Kd"])
-
-
-def orbit_state(model: Model, gait: Gait, theta: Optional[float] = None):
-    """(q, dq) on the gait's periodic orbit at theta (default theta+, right after an impact)."""
-    s = ZeroDynamics(model, gait).sample_at_thetas([gait.theta_plus if theta is None else theta])
-    return s["q"][0].copy(), s["dq"][0].copy()
-
-
-def off_orbit_state(model: Model, gait: Gait, q_offset: Sequence[float] = Q_OFFSET,
-                    velocity_scale: float = VELOCITY_SCALE):
-    """The documented off-orbit initial condition of the case studies."""
-    q, dq = orbit_state(model, gait)
-    q[:4] += np.asarray(q_offset, dtype=float)
-    return q, dq * velocity_scale
+    """The law `name` (one of CONTROLLERS) with its default gains, each overridden by a keyword
+    (a scalar k means k I, or a 4 x 4 matrix): make_controller("ida-pbc", model, gait, R1=100)."""
+    return _core.make_controller(name, model, gait, gains)
 
 
 @dataclass
@@ -118,16 +75,20 @@ class SimulationResult:
         return out
 
 
-def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model] = None, steps: int = 20,
-             control_period: float = 1e-3, rtol: float = 1e-8, atol: float = 1e-8,
-             enforce_friction: bool = False, friction: float = 0.6, unilateral_contact: bool = True,
-             record: bool = True, restart_at_samples: bool = False) -> SimulationResult:
+def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model] = None,
+             steps: int = _DEFAULTS.steps, control_period: float = _DEFAULTS.control_period,
+             rtol: float = _DEFAULTS.rtol, atol: float = _DEFAULTS.atol,
+             enforce_friction: bool = _DEFAULTS.enforce_friction, friction: float = _DEFAULTS.friction,
+             unilateral_contact: bool = _DEFAULTS.unilateral_contact, record: bool = _DEFAULTS.record,
+             restart_at_samples: bool = _DEFAULTS.restart_at_samples) -> SimulationResult:
     """Simulates the closed loop for `steps` steps. The plant defaults to the gait's own robot
     (nominal); the controller keeps its own model. (q0, dq0) default to the off-orbit initial
     condition of the case studies. control_period = 0 means continuous control. With
     unilateral_contact=False a stance foot that would have to pull on the ground is not a fall
     (the paper's simulations do not check it). restart_at_samples=True restarts CVODE at every
-    control instant instead of carrying its history across (slower; docs/simulation.md)."""
+    control instant instead of carrying its history across (slower; docs/simulation.md). A
+    controller written in Python (a bp.Controller subclass) runs the same way; an exception in
+    its torque() ends the run and is raised here."""
     gait = controller.gait
     plant = plant or Model(gait.parameters)
     if q0 is None or dq0 is None:

@@ -1,8 +1,9 @@
 """Robustness studies: the controller's model is wrong, the plant is nominal (docs/uncertainty.md).
 
 `run_case` is one closed-loop run, a pure function of its arguments (so a rerun with the same seed
-gives the same row); `sweep` spreads many of them over processes with Dask: a local cluster on
-loopback by default, or an existing scheduler when its address is given.
+gives the same row, whatever the scheduler); `sweep` spreads many of them over processes with
+Dask, on a client of `cluster`: a local cluster on loopback by default, or an existing scheduler
+when its address is given.
 """
 from __future__ import annotations
 
@@ -10,13 +11,14 @@ import csv
 import logging
 import os
 import sys
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Dict, Iterable, List, Optional, Sequence
+from typing import Dict, Iterable, List, Optional, Sequence
 
 import numpy as np
 
-from ._core import Gait, Model, Parameters
+from ._core import Gait, Model, Parameters, SimulationOptions
 
 # What counts as a success (docs/uncertainty.md): all steps done, the last steps near the
 # targets, and the Lyapunov value at the impacts not growing over the last impacts.
@@ -50,13 +52,19 @@ def judge(steps: List[dict], requested: int, gait: Gait) -> Dict[str, object]:
 
 
 def run_case(controller: str, fraction: float, seed: int, gain: Optional[float] = None,
-             distribution: str = "signs", steps: int = 20, control_period: float = 1e-3,
-             unilateral_contact: bool = True, gait_json: Optional[str] = None) -> Dict[str, object]:
-    """One closed-loop run with the controller's model perturbed by (fraction, seed). `gain`
-    scales the controller's gains: for ida-pbc R1 = R2 = gain; for pbc and io-lin it is the pole
-    frequency omega (Kp = omega^2 ..., Kd = 2 omega ...). Returns one table row."""
-    from .simulation import make_controller, pbc_gains, simulate
+             distribution: str = "signs", steps: int = 20,
+             control_period: float = SimulationOptions().control_period,
+             unilateral_contact: bool = True, gait_json: Optional[str] = None,
+             gains: Optional[Dict[str, object]] = None, return_result: bool = False):
+    """One closed-loop run with the controller's model perturbed by (fraction, seed). `gain` is
+    the law's tuning rate (bp.REGISTRY says what it sets): for ida-pbc R1 = R2 = gain; for pbc and
+    io-lin it is the pole frequency omega (Kp = omega^2 ..., Kd = 2 omega ...); `gains` instead sets them by name, as
+    make_controller does. Returns one table row; with return_result=True the run is recorded and
+    (row, SimulationResult, controller) returned, (row, None, None) for an invalid model."""
+    from .simulation import controller_gains, make_controller, simulate
 
+    if gain is not None and gains:
+        raise ValueError("run_case: give gain or gains, not both")
     gait = Gait.from_json(gait_json) if gait_json else Gait.default()
     plant = Model(gait.parameters)
     row: Dict[str, object] = {"controller": controller, "fraction": fraction, "seed": seed,
@@ -67,23 +75,17 @@ def run_case(controller: str, fraction: float, seed: int, gain: Optional[float] 
     except ValueError as e:
         row.update(status="invalid_model", reason=str(e), steps=0, success=False, period_error=np.inf,
                    length_error=np.inf, lyapunov_settled=False, lyapunov_first=np.nan, lyapunov_last=np.nan)
-        return row
-    gains = {}
-    if gain is not None:
-        if controller == "ida-pbc":
-            gains = {"R1": float(gain), "R2": float(gain)}
-        elif controller == "pbc":
-            kp, kd = pbc_gains(gait, float(gain))
-            gains = {"Kp": kp, "Kd": kd}
-        else:
-            gains = {"Kp": float(gain) ** 2, "Kd": 2.0 * float(gain)}
-    result = simulate(make_controller(controller, model, gait, **gains), plant=plant, steps=steps,
-                      control_period=control_period, unilateral_contact=unilateral_contact, record=False)
+        return (row, None, None) if return_result else row
+    # The registry's tuning rate: R1 = R2 = r I for ida-pbc, the pole frequency for the others.
+    gains = controller_gains(controller, gait, float(gain)) if gain is not None else dict(gains or {})
+    c = make_controller(controller, model, gait, **gains)
+    result = simulate(c, plant=plant, steps=steps, control_period=control_period,
+                      unilateral_contact=unilateral_contact, record=return_result)
     row.update(status=result.status, reason=result.reason, steps=len(result.steps),
                lyapunov_first=result.steps[0]["lyapunov_at_impact"] if result.steps else np.nan,
                lyapunov_last=result.steps[-1]["lyapunov_at_impact"] if result.steps else np.nan,
                **judge(result.steps, steps, gait))
-    return row
+    return (row, result, c) if return_result else row
 
 
 @dataclass
@@ -105,27 +107,31 @@ class SweepSpec:
                 for c in self.controllers for g in self.gains for f in self.fractions for k in range(self.draws)]
 
 
-def _client(scheduler: Optional[str], workers: Optional[int]):
+@contextmanager
+def cluster(scheduler: Optional[str] = None, workers: Optional[int] = None):
+    """A Dask Client on the scheduler at address `scheduler`, or on a new local cluster of
+    `workers` processes (default min(2, cores)) on 127.0.0.1. Closes what it opened: the client,
+    and the local cluster (never a scheduler it was given)."""
     from distributed import Client, LocalCluster
 
     if scheduler:
-        return Client(scheduler), None
+        with Client(scheduler) as client:
+            yield client
+        return
     n = workers or min(2, os.cpu_count() or 1)
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, silence_logs=logging.ERROR)
-    return Client(cluster), cluster
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None, silence_logs=logging.ERROR) as local, Client(local) as client:
+        yield client
 
 
 def sweep(spec: SweepSpec, scheduler: Optional[str] = None, workers: Optional[int] = None,
           progress: bool = True, client=None) -> List[dict]:
-    """Runs every case of `spec` on Dask and returns the rows in the order of spec.cases()."""
+    """Runs every case of `spec` on Dask and returns the rows in the order of spec.cases(): on
+    `client` if given (it stays open), else on a cluster(scheduler, workers) opened for the call."""
     from distributed import as_completed
 
     cases = spec.cases()
-    own = client is None
-    if own:
-        client, cluster = _client(scheduler, workers)
-    try:
+    with (nullcontext(client) if client is not None else cluster(scheduler, workers)) as client:
         futures = [client.submit(run_case, **c, pure=False) for c in cases]
         index = {f.key: i for i, f in enumerate(futures)}
         rows: List[Optional[dict]] = [None] * len(cases)
@@ -139,11 +145,6 @@ def sweep(spec: SweepSpec, scheduler: Optional[str] = None, workers: Optional[in
                 bar.update(1)
         if bar:
             bar.close()
-    finally:
-        if own:
-            client.close()
-            if cluster is not None:
-                cluster.close()
     return rows  # type: ignore[return-value]
 
 

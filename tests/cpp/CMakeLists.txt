@@ -12,6 +12,7 @@ add_executable(bipedpbc_tests
   test_no_malloc.cpp
   test_controllers.cpp
   test_simulator.cpp
+  test_setup.cpp
 )
 # SUNDIALS directly too: test_ode compares the wrapper with a plain CVODE set-up.
 target_link_libraries(bipedpbc_tests PRIVATE bipedpbc::bipedpbc GTest::gtest_main SUNDIALS::cvode_shared

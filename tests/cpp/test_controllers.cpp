@@ -22,43 +22,44 @@ namespace bipedpbc {
 namespace {
 
 using test::Random;
-using X = Eigen::Matrix<double, 10, 1>;
-using Vec8 = Eigen::Matrix<double, 8, 1>;
+using X = VecX;
+using Vec8 = Eigen::Matrix<double, 2 * kActuated, 1>;  // (w1, w2)
 
 using test::gait;
 using test::model;
 using test::off_orbit;
 
-Mat4 spd(std::uint32_t seed, double lo, double hi) {
+MatU spd(std::uint32_t seed, double lo, double hi) {
   Random rng(seed);
-  Mat4 A;
-  for (int i = 0; i < 4; ++i) A.col(i) = rng.vec4(-1, 1);
-  const Eigen::HouseholderQR<Mat4> qr(A);
-  const Mat4 Q = qr.householderQ();
-  const Vec4 ev = Vec4::LinSpaced(lo, hi);
-  return Q * ev.asDiagonal() * Q.transpose();
+  return test::random_spd<kActuated>(rng, lo, hi);
 }
-const Mat4 kR1General = spd(3, 150.0, 320.0);
-const Mat4 kR2General = spd(4, 180.0, 260.0);
-const Mat4 kKpPbc = 400.0 * Mat4::Identity(), kKdPbc = 40.0 * Mat4::Identity();
-const Mat4 kKpIol = 1e4 * Mat4::Identity(), kKdIol = 200.0 * Mat4::Identity();
+const MatU kR1General = spd(3, 150.0, 320.0);
+const MatU kR2General = spd(4, 180.0, 260.0);
+const MatU kKpPbc = 400.0 * MatU::Identity(), kKdPbc = 40.0 * MatU::Identity();
+const MatU kKpIol = 1e4 * MatU::Identity(), kKdIol = 200.0 * MatU::Identity();
 
-X join(const Vec5& q, const Vec5& dq) {
+X join(const VecQ& q, const VecQ& dq) {
   X x;
   x << q, dq;
   return x;
 }
-Vec5 Q(const X& x) { return x.head<5>(); }
-Vec5 Dq(const X& x) { return x.tail<5>(); }
+VecQ Q(const X& x) { return x.head<kDof>(); }
+VecQ Dq(const X& x) { return x.tail<kDof>(); }
+
+// The controller's output at x; a failure fails the test.
+ControlOutput control(const Controller& c, const X& x) {
+  ControlOutput out;
+  EXPECT_EQ(c.compute(Q(x), Dq(x), out), Status::kOk);
+  return out;
+}
 
 // The continuous closed loop with the nominal plant.
 struct Flow {
-  Controller& c;
+  const Controller& c;
   const Model& plant = model();
   X f(const X& x) const {
-    Vec4 u;
-    EXPECT_EQ(c.compute(Q(x), Dq(x), u), Status::kOk);
-    Vec5 ddq;
+    const VecU u = control(c, x).u;
+    VecQ ddq;
     EXPECT_EQ(plant.forward_dynamics(Q(x), Dq(x), u, ddq), Status::kOk);
     return join(Dq(x), ddq);
   }
@@ -85,7 +86,7 @@ double rel(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) {
 // States where the identities are checked: samples of the first step of a continuous-control run
 // from the off-orbit start while the Lyapunov value is above `cutoff` (well above integration
 // noise), plus seeded perturbations of the orbit over the whole step.
-std::vector<X> sample_states(Controller& c, std::uint32_t seed, double cutoff) {
+std::vector<X> sample_states(const Controller& c, std::uint32_t seed, double cutoff) {
   SimulationOptions opt;
   opt.control_period = 0.0;
   opt.steps = 1;
@@ -104,9 +105,9 @@ std::vector<X> sample_states(Controller& c, std::uint32_t seed, double cutoff) {
   for (int k = 0; k < 8; ++k) {
     const double th = gait().theta_plus + 0.02 + k * (gait().theta_minus - gait().theta_plus - 0.04) / 7;
     const GaitSample s = zd.sample_at(th);
-    Vec5 q = s.q, dq = s.dq + rng.vec5(-0.5, 0.5);
-    q.head<4>() += rng.vec4(-0.05, 0.05);
-    q[4] += rng.uniform(-0.02, 0.02);
+    VecQ q = s.q, dq = s.dq + rng.vec_q(-0.5, 0.5);
+    q.head<kActuated>() += rng.vec_u(-0.05, 0.05);
+    q[kUnactuated] += rng.uniform(-0.02, 0.02);
     out.push_back(join(q, dq));
   }
   return out;
@@ -114,10 +115,10 @@ std::vector<X> sample_states(Controller& c, std::uint32_t seed, double cutoff) {
 
 struct ThetaTerms {
   double theta, dtheta, curvature;
-  Vec5 grad;
-  Vec4 hd, dhd, ddhd;
+  VecQ grad;
+  VecU hd, dhd, ddhd;
 };
-ThetaTerms theta_terms(const Vec5& q, const Vec5& dq) {
+ThetaTerms theta_terms(const VecQ& q, const VecQ& dq) {
   ThetaTerms t;
   t.theta = model().theta(q);
   t.grad = model().theta_gradient(q);
@@ -132,55 +133,49 @@ ThetaTerms theta_terms(const Vec5& q, const Vec5& dq) {
 class IdaPbcIdentities : public ::testing::TestWithParam<bool> {
  protected:
   IdaPbc make() const {
-    return GetParam() ? IdaPbc(model(), gait(), kR1General, kR2General) : IdaPbc(model(), gait());
+    return GetParam() ? IdaPbc(model(), gait(), kR1General, kR2General) : test::default_ida_pbc();
   }
 };
 INSTANTIATE_TEST_SUITE_P(Gains, IdaPbcIdentities, ::testing::Values(false, true),
                          [](const auto& info) { return info.param ? "General" : "Default"; });
 
 TEST_P(IdaPbcIdentities, LyapunovRateAlongTheFlowIsMinusWeightedNorms) {
-  IdaPbc c = make();
+  const IdaPbc c = make();
   const Flow flow{c};
-  Vec4 u;
+  ControlOutput out;
   for (const X& x : sample_states(c, 11, 1e-6)) {
-    ASSERT_EQ(c.compute(Q(x), Dq(x), u), Status::kOk);
-    const Vec4 w1 = c.w1(), w2 = c.w2();
-    const double H = c.lyapunov(), rate = c.lyapunov_rate();
+    ASSERT_EQ(c.compute(Q(x), Dq(x), out), Status::kOk);
+    const VecU w1 = out.q_tilde, w2 = out.w2;
+    const double H = out.lyapunov, rate = out.lyapunov_rate;
     EXPECT_NEAR(H, 0.5 * (w1.squaredNorm() + w2.squaredNorm()), 1e-12 * H);
     const double expected = -w1.dot(c.R1() * w1) - w2.dot(c.R2() * w2);
     EXPECT_NEAR(rate, expected, 1e-12 * std::abs(expected));
     EXPECT_LT(rate, 0.0);
-    const double measured = flow.rate(
-        [&](const X& z) {
-          Vec4 v;
-          c.compute(Q(z), Dq(z), v);
-          return c.lyapunov();
-        },
-        x);
+    const double measured = flow.rate([&](const X& z) { return control(c, z).lyapunov; }, x);
     EXPECT_LT(rel(measured, rate), 1e-6) << "dH_d/dt " << measured << " vs " << rate << " at H_d = " << H;
   }
 }
 
 TEST_P(IdaPbcIdentities, ClosedLoopIsEq22) {
-  IdaPbc c = make();
+  const IdaPbc c = make();
   const Flow flow{c};
-  Vec4 u;
+  ControlOutput out;
   for (const X& x : sample_states(c, 12, 1e-6)) {
-    ASSERT_EQ(c.compute(Q(x), Dq(x), u), Status::kOk);
+    ASSERT_EQ(c.compute(Q(x), Dq(x), out), Status::kOk);
     Vec8 w;
-    w << c.w1(), c.w2();
-    const PhForm f = ph_form(model(), Q(x), momenta(model(), Q(x), Dq(x)));
-    ASSERT_EQ(f.status, Status::kOk);
-    const Mat4 Taa = f.T.topLeftCorner<4, 4>(), Saa = f.S.topLeftCorner<4, 4>();
-    Eigen::Matrix<double, 8, 8> J;
+    w << out.q_tilde, out.w2;
+    PhForm f;
+    VecQ p;
+    ASSERT_EQ(ph_form_from_velocity(model(), Q(x), Dq(x), f, p), Status::kOk);
+    const MatU Taa = f.T.topLeftCorner<kActuated, kActuated>(), Saa = f.S.topLeftCorner<kActuated, kActuated>();
+    Eigen::Matrix<double, 2 * kActuated, 2 * kActuated> J;
     J << -c.R1(), Taa, -Taa.transpose(), Saa - c.R2();
     const Vec8 expected = J * w;
     const Vec8 measured = flow.rate(
         [&](const X& z) {
-          Vec4 v;
-          c.compute(Q(z), Dq(z), v);
+          const ControlOutput oz = control(c, z);
           Vec8 wz;
-          wz << c.w1(), c.w2();
+          wz << oz.q_tilde, oz.w2;
           return wz;
         },
         x);
@@ -190,67 +185,73 @@ TEST_P(IdaPbcIdentities, ClosedLoopIsEq22) {
 }
 
 TEST_P(IdaPbcIdentities, ErrorVariablesVcEq18AndTorque) {
-  IdaPbc c = make();
-  Vec4 u;
+  constexpr int na = kActuated, iu = kUnactuated;
+  const IdaPbc c = make();
+  ControlOutput out;
   for (const X& x : sample_states(c, 13, 1e-6)) {
-    const Vec5 q = Q(x), dq = Dq(x);
-    ASSERT_EQ(c.compute(q, dq, u), Status::kOk);
-    const Vec5 p = momenta(model(), q, dq);
-    const PhForm f = ph_form(model(), q, p);
-    const Mat4 Taa = f.T.topLeftCorner<4, 4>();
+    const VecQ q = Q(x), dq = Dq(x);
+    ASSERT_EQ(c.compute(q, dq, out), Status::kOk);
+    PhForm f;
+    VecQ p;
+    ASSERT_EQ(ph_form_from_velocity(model(), q, dq, f, p), Status::kOk);
+    const MatU Taa = f.T.topLeftCorner<na, na>();
     const ThetaTerms t = theta_terms(q, dq);
     // w1 = q~, w2 = T_aa^-1 R1 q~ + p~, p~ = p_a - T_aa^-1 dq_d.
-    const Vec4 qt = q.head<4>() - t.hd;
-    const Vec4 pt = p.head<4>() - Taa.lu().solve(Vec4(t.dhd * t.dtheta));
-    EXPECT_LT(test::error(c.w1(), qt), 1e-12);
-    EXPECT_LT(test::error(c.p_tilde(), pt), 1e-10);
-    EXPECT_LT(test::error(c.w2(), Vec4(Taa.lu().solve(Vec4(c.R1() * qt)) + pt)), 1e-9);
+    const VecU qt = q.head<na>() - t.hd;
+    const VecU pt = p.head<na>() - Taa.lu().solve(VecU(t.dhd * t.dtheta));
+    EXPECT_LT(test::error(out.q_tilde, qt), 1e-12);
+    EXPECT_LT(test::error(out.p_tilde, pt), 1e-10);
+    EXPECT_LT(test::error(out.w2, VecU(Taa.lu().solve(VecU(c.R1() * qt)) + pt)), 1e-9);
     // (18): v_c = T_au dV/dq5 - S_au p5, with T_au the row T[4, 0:4] and S_au the column S[0:4, 4].
-    const Vec4 vc = f.T.block<1, 4>(4, 0).transpose() * f.grad_V[4] - f.S.block<4, 1>(0, 4) * p[4];
-    EXPECT_LT(test::error(c.v_c(), vc), 1e-10);
+    const VecU vc = f.T.block<1, na>(iu, 0).transpose() * f.grad_V[iu] - f.S.block<na, 1>(0, iu) * p[iu];
+    EXPECT_LT(test::error(out.v_c, vc), 1e-10);
     // u = T_aa^-T (v_c + v_t).
-    EXPECT_LT(test::error(u, Vec4(Taa.transpose().lu().solve(Vec4(c.v_c() + c.v_t())))), 1e-9);
+    EXPECT_LT(test::error(out.u, VecU(Taa.transpose().lu().solve(VecU(out.v_c + out.v_t)))), 1e-9);
   }
 }
 
 // v_t of eq. (21), rebuilt with the theta acceleration implied by ddq.
-Vec4 eq21(const IdaPbc& c, const Vec5& q, const Vec5& dq, const Vec5& ddq) {
-  const Vec5 p = momenta(model(), q, dq);
-  const PhForm f = ph_form(model(), q, p);
-  const Mat4 Taa = f.T.topLeftCorner<4, 4>(), Saa = f.S.topLeftCorner<4, 4>();
-  const Mat4 Ti = Taa.inverse();
+VecU eq21(const IdaPbc& c, const VecQ& q, const VecQ& dq, const VecQ& ddq) {
+  constexpr int na = kActuated;
+  PhForm f;
+  VecQ p;
+  EXPECT_EQ(ph_form_from_velocity(model(), q, dq, f, p), Status::kOk);
+  const MatU Taa = f.T.topLeftCorner<na, na>(), Saa = f.S.topLeftCorner<na, na>();
+  const MatU Ti = Taa.inverse();
   const ThetaTerms t = theta_terms(q, dq);
   const double ddtheta = t.grad.dot(ddq) + t.curvature;
-  const Vec4 qt = q.head<4>() - t.hd;
-  const Vec4 dqd = t.dhd * t.dtheta;
-  const Vec4 ddqd = t.ddhd * t.dtheta * t.dtheta + t.dhd * ddtheta;
-  const Vec4 pd = Ti * dqd, pt = p.head<4>() - pd;
-  Mat4 dTaa = Mat4::Zero();
-  for (int i = 0; i < 4; ++i) dTaa += f.dT[i].topLeftCorner<4, 4>() * dq[i];
-  const Mat4 dTi = -Ti * dTaa * Ti;
-  const Vec4 dpd = dTi * dqd + Ti * ddqd;
-  const Mat4& R1 = c.R1();
-  const Mat4& R2 = c.R2();
-  return -dTi * R1 * qt + dpd - Saa * pd - Taa.transpose() * (qt - f.grad_V.head<4>()) +
+  const VecU qt = q.head<na>() - t.hd;
+  const VecU dqd = t.dhd * t.dtheta;
+  const VecU ddqd = t.ddhd * t.dtheta * t.dtheta + t.dhd * ddtheta;
+  const VecU pd = Ti * dqd, pt = p.head<na>() - pd;
+  MatU dTaa = MatU::Zero();
+  for (int i = 0; i < na; ++i) dTaa += f.dT[i].topLeftCorner<na, na>() * dq[i];
+  const MatU dTi = -Ti * dTaa * Ti;
+  const VecU dpd = dTi * dqd + Ti * ddqd;
+  const MatU& R1 = c.R1();
+  const MatU& R2 = c.R2();
+  return -dTi * R1 * qt + dpd - Saa * pd - Taa.transpose() * (qt - f.grad_V.head<na>()) +
          (Saa - R2) * Ti * R1 * qt - Ti * R1 * Taa * pt - R2 * pt;
 }
 
 TEST_P(IdaPbcIdentities, ImplicitThetaAccelerationSolvedExactly) {
-  IdaPbc c = make();
-  Vec4 u;
+  const IdaPbc c = make();
+  ControlOutput out;
   for (const X& x : sample_states(c, 14, 1e-6)) {
-    const Vec5 q = Q(x), dq = Dq(x);
-    ASSERT_EQ(c.compute(q, dq, u), Status::kOk);
-    Vec5 ddq, ddq0;
-    ASSERT_EQ(model().forward_dynamics(q, dq, u, ddq), Status::kOk);
-    const Vec4 vt = eq21(c, q, dq, ddq);
+    const VecQ q = Q(x), dq = Dq(x);
+    ASSERT_EQ(c.compute(q, dq, out), Status::kOk);
+    VecQ ddq, ddq0;
+    ASSERT_EQ(model().forward_dynamics(q, dq, out.u, ddq), Status::kOk);
+    const VecU vt = eq21(c, q, dq, ddq);
     const double scale = std::max(1.0, vt.cwiseAbs().maxCoeff());
-    EXPECT_LT((c.v_t() - vt).cwiseAbs().maxCoeff(), 1e-9 * scale);
-    const Mat4 Taa = ph_form(model(), q, momenta(model(), q, dq)).T.topLeftCorner<4, 4>();
-    EXPECT_LT((Taa.transpose() * u - c.v_c() - vt).cwiseAbs().maxCoeff(), 1e-9 * scale);
+    EXPECT_LT((out.v_t - vt).cwiseAbs().maxCoeff(), 1e-9 * scale);
+    MatQ T;
+    ASSERT_EQ(cholesky_factor(model(), q, T), Status::kOk);
+    const MatU Taa = T.topLeftCorner<kActuated, kActuated>();
+    EXPECT_LT((Taa.transpose() * out.u - out.v_c - vt).cwiseAbs().maxCoeff(), 1e-9 * scale);
     // The check can tell: with the zero-torque theta acceleration (a lagged/explicit law) it fails.
-    ASSERT_EQ(model().forward_dynamics(q, dq, Vec4::Zero(), ddq0), Status::kOk);
-    EXPECT_GT((eq21(c, q, dq, ddq0) - c.v_t()).cwiseAbs().maxCoeff(), 1e-4 * scale);
+    ASSERT_EQ(model().forward_dynamics(q, dq, VecU::Zero(), ddq0), Status::kOk);
+    EXPECT_GT((eq21(c, q, dq, ddq0) - out.v_t).cwiseAbs().maxCoeff(), 1e-4 * scale);
   }
 }
 
@@ -262,24 +263,20 @@ TEST(IdaPbc, UsesItsOwnModel) {
   p.torso.mass *= 1.3;
   p.femur.inertia *= 0.8;
   const Model wrong(p);
-  IdaPbc c(wrong, gait());
+  const IdaPbc c = test::default_ida_pbc(wrong);
   const Flow own{c, wrong}, truth{c, model()};
-  const auto H = [&](const X& z) {
-    Vec4 v;
-    c.compute(Q(z), Dq(z), v);
-    return c.lyapunov();
-  };
+  const auto H = [&](const X& z) { return control(c, z).lyapunov; };
   const ZeroDynamics zd(model(), gait());
   Random rng(41);
   double worst_truth = 0;
   for (int k = 0; k < 5; ++k) {
     const GaitSample s = zd.sample_at(gait().theta_plus + 0.1 * (k + 1));
-    Vec5 q = s.q;
-    q.head<4>() += rng.vec4(-0.05, 0.05);
-    const X x = join(q, s.dq + rng.vec5(-0.5, 0.5));
-    Vec4 u;
-    ASSERT_EQ(c.compute(Q(x), Dq(x), u), Status::kOk);
-    const double rate = c.lyapunov_rate();
+    VecQ q = s.q;
+    q.head<kActuated>() += rng.vec_u(-0.05, 0.05);
+    const X x = join(q, s.dq + rng.vec_q(-0.5, 0.5));
+    ControlOutput out;
+    ASSERT_EQ(c.compute(Q(x), Dq(x), out), Status::kOk);
+    const double rate = out.lyapunov_rate;
     EXPECT_LT(rel(own.rate(H, x), rate), 1e-6);
     worst_truth = std::max(worst_truth, rel(truth.rate(H, x), rate));
   }
@@ -289,63 +286,59 @@ TEST(IdaPbc, UsesItsOwnModel) {
 // ------------------------------------------------------------------- [6]: passivity-based HZD
 
 struct Reduced {
-  Mat4 Mbar;
-  Vec4 Nbar;
+  MatU Mbar;
+  VecU Nbar;
 };
-Reduced reduced(const Vec5& q, const Vec5& dq) {
-  const Mat5 M = model().mass_matrix(q);
-  const Vec5 N = model().coriolis_matrix(q, dq) * dq + model().gravity_vector(q);
-  const Vec4 Mau = M.block<4, 1>(0, 4);
-  return {M.topLeftCorner<4, 4>() - Mau * Mau.transpose() / M(4, 4), N.head<4>() - Mau * N[4] / M(4, 4)};
+Reduced reduced(const VecQ& q, const VecQ& dq) {
+  const MatQ M = model().mass_matrix(q);
+  const VecQ N = model().coriolis_matrix(q, dq) * dq + model().gravity_vector(q);
+  constexpr int na = kActuated, iu = kUnactuated;
+  const VecU Mau = M.block<na, 1>(0, iu);
+  return {M.topLeftCorner<na, na>() - Mau * Mau.transpose() / M(iu, iu), N.head<na>() - Mau * N[iu] / M(iu, iu)};
 }
 
 TEST(PassivityHzd, LyapunovIsRecomputedVAndItsRateIsMinusDampingPower) {
-  PassivityHzd c(model(), gait(), kKpPbc, kKdPbc);
+  const PassivityHzd c(model(), gait(), kKpPbc, kKdPbc);
   const Flow flow{c};
-  Vec4 u;
+  ControlOutput out;
   for (const X& x : sample_states(c, 21, 1e-6)) {
-    const Vec5 q = Q(x), dq = Dq(x);
-    ASSERT_EQ(c.compute(q, dq, u), Status::kOk);
+    const VecQ q = Q(x), dq = Dq(x);
+    ASSERT_EQ(c.compute(q, dq, out), Status::kOk);
     const ThetaTerms t = theta_terms(q, dq);
-    const Vec4 y = q.head<4>() - t.hd, dy = dq.head<4>() - t.dhd * t.dtheta;
-    EXPECT_LT(test::error(c.output(), y), 1e-12);
-    EXPECT_LT(test::error(c.output_rate(), dy), 1e-10);
-    const Mat4 Mbar = reduced(q, dq).Mbar;
+    const VecU y = q.head<kActuated>() - t.hd, dy = dq.head<kActuated>() - t.dhd * t.dtheta;
+    EXPECT_LT(test::error(out.y, y), 1e-12);
+    EXPECT_LT(test::error(out.dy, dy), 1e-10);
+    const MatU Mbar = reduced(q, dq).Mbar;
     const double V = 0.5 * dy.dot(Mbar * dy) + 0.5 * y.dot(kKpPbc * y);
-    EXPECT_NEAR(c.lyapunov(), V, 1e-10 * V);
+    EXPECT_NEAR(out.lyapunov, V, 1e-10 * V);
     const double rate = -dy.dot(kKdPbc * dy);
-    EXPECT_NEAR(c.lyapunov_rate(), rate, 1e-9 * std::abs(rate));
-    const double measured = flow.rate(
-        [&](const X& z) {
-          Vec4 v;
-          c.compute(Q(z), Dq(z), v);
-          return c.lyapunov();
-        },
-        x);
+    EXPECT_NEAR(out.lyapunov_rate, rate, 1e-9 * std::abs(rate));
+    const double measured = flow.rate([&](const X& z) { return control(c, z).lyapunov; }, x);
     EXPECT_LT(rel(measured, rate), 1e-6) << "dV/dt " << measured << " vs " << rate;
   }
 }
 
 TEST(PassivityHzd, ReducedDynamicsAndLawWithActualThetaAcceleration) {
-  PassivityHzd c(model(), gait(), kKpPbc, kKdPbc);
+  const PassivityHzd c(model(), gait(), kKpPbc, kKdPbc);
   const Flow flow{c};
-  Vec4 u;
+  ControlOutput out;
   for (const X& x : sample_states(c, 22, 1e-6)) {
-    const Vec5 q = Q(x), dq = Dq(x);
-    ASSERT_EQ(c.compute(q, dq, u), Status::kOk);
-    Vec5 ddq;
+    const VecQ q = Q(x), dq = Dq(x);
+    ASSERT_EQ(c.compute(q, dq, out), Status::kOk);
+    const VecU& u = out.u;
+    VecQ ddq;
     ASSERT_EQ(model().forward_dynamics(q, dq, u, ddq), Status::kOk);
     const ThetaTerms t = theta_terms(q, dq);
     const double ddtheta = t.grad.dot(ddq) + t.curvature;
-    const Vec4 y = q.head<4>() - t.hd, dy = dq.head<4>() - t.dhd * t.dtheta;
-    const Vec4 hdd = t.ddhd * t.dtheta * t.dtheta + t.dhd * ddtheta;
-    const Vec4 ddy = ddq.head<4>() - hdd;
+    const VecU y = q.head<kActuated>() - t.hd, dy = dq.head<kActuated>() - t.dhd * t.dtheta;
+    const VecU hdd = t.ddhd * t.dtheta * t.dtheta + t.dhd * ddtheta;
+    const VecU ddy = ddq.head<kActuated>() - hdd;
     const Reduced r = reduced(q, dq);
-    const Mat4 L = 0.5 * flow.rate([&](const X& z) { return reduced(Q(z), Dq(z)).Mbar; }, x);
-    const Vec4 a = r.Mbar * ddy, b = (L + kKdPbc) * dy, k = kKpPbc * y;
+    const MatU L = 0.5 * flow.rate([&](const X& z) { return reduced(Q(z), Dq(z)).Mbar; }, x);
+    const VecU a = r.Mbar * ddy, b = (L + kKdPbc) * dy, k = kKpPbc * y;
     const double scale = std::max({a.cwiseAbs().maxCoeff(), b.cwiseAbs().maxCoeff(), k.cwiseAbs().maxCoeff()});
     EXPECT_LT((a + b + k).cwiseAbs().maxCoeff(), 1e-7 * scale) << (a + b + k).transpose();
-    const Vec4 law = r.Mbar * hdd - (k + b) + r.Nbar;
+    const VecU law = r.Mbar * hdd - (k + b) + r.Nbar;
     EXPECT_LT((u - law).cwiseAbs().maxCoeff(), 1e-7 * std::max(1.0, u.cwiseAbs().maxCoeff()));
   }
 }
@@ -353,33 +346,34 @@ TEST(PassivityHzd, ReducedDynamicsAndLawWithActualThetaAcceleration) {
 // ---------------------------------------------------------------------- IO linearization
 
 TEST(IoLinearization, OutputDynamicsAreExactlyTheLinearPd) {
-  IoLinearization c(model(), gait(), kKpIol, kKdIol);
-  Vec4 u;
+  const IoLinearization c(model(), gait(), kKpIol, kKdIol);
+  ControlOutput out;
   for (const X& x : sample_states(c, 31, 1e-8)) {
-    const Vec5 q = Q(x), dq = Dq(x);
-    ASSERT_EQ(c.compute(q, dq, u), Status::kOk);
-    Vec5 ddq;
-    ASSERT_EQ(model().forward_dynamics(q, dq, u, ddq), Status::kOk);
+    const VecQ q = Q(x), dq = Dq(x);
+    ASSERT_EQ(c.compute(q, dq, out), Status::kOk);
+    VecQ ddq;
+    ASSERT_EQ(model().forward_dynamics(q, dq, out.u, ddq), Status::kOk);
     const ThetaTerms t = theta_terms(q, dq);
     const double ddtheta = t.grad.dot(ddq) + t.curvature;
-    const Vec4 y = q.head<4>() - t.hd, dy = dq.head<4>() - t.dhd * t.dtheta;
-    const Vec4 ddy = ddq.head<4>() - t.ddhd * t.dtheta * t.dtheta - t.dhd * ddtheta;
-    const Vec4 target = -kKpIol * y - kKdIol * dy;
+    const VecU y = q.head<kActuated>() - t.hd, dy = dq.head<kActuated>() - t.dhd * t.dtheta;
+    const VecU ddy = ddq.head<kActuated>() - t.ddhd * t.dtheta * t.dtheta - t.dhd * ddtheta;
+    const VecU target = -kKpIol * y - kKdIol * dy;
     EXPECT_LT((ddy - target).cwiseAbs().maxCoeff(), 1e-8 * std::max(1.0, target.cwiseAbs().maxCoeff()));
-    EXPECT_NEAR(c.lyapunov(), y.squaredNorm(), 1e-12 * y.squaredNorm());
+    EXPECT_NEAR(out.lyapunov, y.squaredNorm(), 1e-12 * y.squaredNorm());
   }
 }
 
 TEST(Controllers, NonFiniteStateIsAStatusNotAnException) {
-  IdaPbc a(model(), gait());
-  PassivityHzd b(model(), gait(), kKpPbc, kKdPbc);
-  IoLinearization c(model(), gait(), kKpIol, kKdIol);
-  Vec5 q = off_orbit().first, dq = off_orbit().second;
+  const IdaPbc a = test::default_ida_pbc();
+  const PassivityHzd b(model(), gait(), kKpPbc, kKdPbc);
+  const IoLinearization c(model(), gait(), kKpIol, kKdIol);
+  VecQ q = off_orbit().q, dq = off_orbit().dq;
   q[2] = std::nan("");
-  Vec4 u;
-  for (Controller* ctl : {static_cast<Controller*>(&a), static_cast<Controller*>(&b), static_cast<Controller*>(&c)}) {
-    EXPECT_EQ(ctl->compute(q, dq, u), Status::kNotFinite) << ctl->name();
-    EXPECT_EQ(ctl->compute(off_orbit().first, dq * std::numeric_limits<double>::infinity(), u), Status::kNotFinite)
+  ControlOutput out;
+  for (const Controller* ctl : {static_cast<const Controller*>(&a), static_cast<const Controller*>(&b),
+                                static_cast<const Controller*>(&c)}) {
+    EXPECT_EQ(ctl->compute(q, dq, out), Status::kNotFinite) << ctl->name();
+    EXPECT_EQ(ctl->compute(off_orbit().q, dq * std::numeric_limits<double>::infinity(), out), Status::kNotFinite)
         << ctl->name();
   }
   EXPECT_STREQ(a.name(), "ida-pbc");
@@ -392,7 +386,7 @@ TEST(Controllers, NonFiniteStateIsAStatusNotAnException) {
 enum class Kind { kIda, kPbc, kIol };
 const char* const kNames[3][2] = {{"R1", "R2"}, {"Kp", "Kd"}, {"Kp", "Kd"}};
 
-void construct(Kind kind, const Mat4& a, const Mat4& b, const Gait& g = gait()) {
+void construct(Kind kind, const MatU& a, const MatU& b, const Gait& g = gait()) {
   switch (kind) {
     case Kind::kIda: IdaPbc(model(), g, a, b); break;
     case Kind::kPbc: PassivityHzd(model(), g, a, b); break;
@@ -401,15 +395,15 @@ void construct(Kind kind, const Mat4& a, const Mat4& b, const Gait& g = gait()) 
 }
 
 TEST(Gains, BadGainsThrowErrorNamingTheGain) {
-  const Mat4 good = 200.0 * Mat4::Identity();
-  Mat4 nonsym = good;
+  const MatU good = 200.0 * MatU::Identity();
+  MatU nonsym = good;
   nonsym(0, 3) += 1.0;
-  const Mat4 indefinite = Vec4(200.0, 100.0, -1.0, 50.0).asDiagonal();
-  Mat4 nan = good, inf = good;
+  const MatU indefinite = VecU(200.0, 100.0, -1.0, 50.0).asDiagonal();
+  MatU nan = good, inf = good;
   nan(1, 1) = std::nan("");
   inf(2, 2) = std::numeric_limits<double>::infinity();
-  const std::pair<const char*, Mat4> bad[] = {{"non-symmetric", nonsym}, {"indefinite", indefinite},
-                                             {"zero", Mat4::Zero()},   {"negative", -good},
+  const std::pair<const char*, MatU> bad[] = {{"non-symmetric", nonsym}, {"indefinite", indefinite},
+                                             {"zero", MatU::Zero()},   {"negative", -good},
                                              {"NaN", nan},             {"Inf", inf}};
   for (Kind kind : {Kind::kIda, Kind::kPbc, Kind::kIol}) {
     for (int which = 0; which < 2; ++which) {
@@ -431,9 +425,9 @@ TEST(Gains, BadGainsThrowErrorNamingTheGain) {
 
 TEST(Gains, CheckGainAcceptsSpdAndNamesWhat) {
   EXPECT_NO_THROW(check_gain(kR1General, "R1"));
-  EXPECT_NO_THROW(check_gain(1e-3 * Mat4::Identity(), "Kd"));
+  EXPECT_NO_THROW(check_gain(1e-3 * MatU::Identity(), "Kd"));
   try {
-    check_gain(-Mat4::Identity(), "my gain");
+    check_gain(-MatU::Identity(), "my gain");
     ADD_FAILURE() << "negative definite accepted";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("my gain"), std::string::npos) << e.what();
@@ -446,7 +440,7 @@ TEST(Gains, GaitWithThetaMinusNotAboveThetaPlusRejected) {
     g.theta_minus = g.theta_plus + shift;
     for (Kind kind : {Kind::kIda, Kind::kPbc, Kind::kIol}) {
       try {
-        construct(kind, 200.0 * Mat4::Identity(), 200.0 * Mat4::Identity(), g);
+        construct(kind, 200.0 * MatU::Identity(), 200.0 * MatU::Identity(), g);
         ADD_FAILURE() << "gait with theta- = theta+ + " << shift << " accepted";
       } catch (const Error& e) {
         EXPECT_NE(std::string(e.what()).find("theta"), std::string::npos) << e.what();
@@ -456,14 +450,14 @@ TEST(Gains, GaitWithThetaMinusNotAboveThetaPlusRejected) {
 }
 
 // Compile-time: the control step cannot throw.
-static_assert(noexcept(std::declval<IdaPbc&>().compute(std::declval<const Vec5&>(), std::declval<const Vec5&>(),
-                                                       std::declval<Vec4&>())));
-static_assert(noexcept(std::declval<PassivityHzd&>().compute(std::declval<const Vec5&>(),
-                                                             std::declval<const Vec5&>(), std::declval<Vec4&>())));
-static_assert(noexcept(std::declval<IoLinearization&>().compute(std::declval<const Vec5&>(),
-                                                                std::declval<const Vec5&>(), std::declval<Vec4&>())));
-static_assert(noexcept(std::declval<Controller&>().compute(std::declval<const Vec5&>(), std::declval<const Vec5&>(),
-                                                           std::declval<Vec4&>())));
+static_assert(noexcept(std::declval<const IdaPbc&>().compute(
+    std::declval<const VecQ&>(), std::declval<const VecQ&>(), std::declval<ControlOutput&>())));
+static_assert(noexcept(std::declval<const PassivityHzd&>().compute(
+    std::declval<const VecQ&>(), std::declval<const VecQ&>(), std::declval<ControlOutput&>())));
+static_assert(noexcept(std::declval<const IoLinearization&>().compute(
+    std::declval<const VecQ&>(), std::declval<const VecQ&>(), std::declval<ControlOutput&>())));
+static_assert(noexcept(std::declval<const Controller&>().compute(
+    std::declval<const VecQ&>(), std::declval<const VecQ&>(), std::declval<ControlOutput&>())));
 static_assert(noexcept(std::declval<Simulator&>().advance_to(1.0)));
 static_assert(noexcept(std::declval<Simulator&>().run()));
 

@@ -14,16 +14,23 @@ using test::Random;
 
 constexpr int kSamples = 20;
 
+// p = T^{-1} dq; a failure fails the test.
+VecQ momenta_at(const Model& model, const VecQ& q, const VecQ& dq) {
+  VecQ p;
+  EXPECT_EQ(momenta(model, q, dq, p), Status::kOk);
+  return p;
+}
+
 TEST(Hamiltonian, TIsLowerTriangularWithTTransposeEqualToInverseMass) {
   const Model model;
   Random rng;
   for (int n = 0; n < kSamples; ++n) {
-    const Vec5 q = rng.vec5(-1.5, 1.5);
-    Mat5 T;
+    const VecQ q = rng.vec_q(-1.5, 1.5);
+    MatQ T;
     ASSERT_EQ(cholesky_factor(model, q, T), Status::kOk);
-    EXPECT_EQ(Mat5(T.triangularView<Eigen::StrictlyUpper>()), Mat5::Zero());
+    EXPECT_EQ(MatQ(T.triangularView<Eigen::StrictlyUpper>()), MatQ::Zero());
     EXPECT_GT(T.diagonal().minCoeff(), 0.0);
-    EXPECT_LT(error(Mat5(T * T.transpose() * model.mass_matrix(q)), Mat5::Identity()), 1e-12);
+    EXPECT_LT(error(MatQ(T * T.transpose() * model.mass_matrix(q)), MatQ::Identity()), 1e-12);
   }
 }
 
@@ -31,13 +38,13 @@ TEST(Hamiltonian, PhFormDerivativesSkewnessAndPartition) {
   const Model model;
   Random rng;
   for (int n = 0; n < kSamples; ++n) {
-    const Vec5 q = rng.vec5(-1.5, 1.5), p = rng.vec5(-3, 3);
-    const PhForm f = ph_form(model, q, p);
-    ASSERT_EQ(f.status, Status::kOk);
-    for (int i = 0; i < 4; ++i) {
-      const Mat5 fd = derivative([&](double t) {
-        Mat5 T;
-        cholesky_factor(model, q + t * Vec5::Unit(i), T);
+    const VecQ q = rng.vec_q(-1.5, 1.5), p = rng.vec_q(-3, 3);
+    PhForm f;
+    ASSERT_EQ(ph_form(model, q, p, f), Status::kOk);
+    for (int i = 0; i < kActuated; ++i) {
+      const MatQ fd = derivative([&](double t) {
+        MatQ T;
+        cholesky_factor(model, q + t * VecQ::Unit(i), T);
         return T;
       });
       EXPECT_LT(error(f.dT[i], fd), kFdTol) << "dT/dq" << i + 1;
@@ -46,11 +53,12 @@ TEST(Hamiltonian, PhFormDerivativesSkewnessAndPartition) {
     EXPECT_LT(error(f.grad_V, model.gravity_vector(q)), 1e-14);
 
     const PhPartition b = partition(f);
-    EXPECT_EQ(b.T_aa, Mat4(f.T.topLeftCorner<4, 4>()));
-    EXPECT_EQ(b.T_au, Vec4(f.T.block<1, 4>(4, 0).transpose()));
-    EXPECT_EQ(b.t_uu, f.T(4, 4));
-    EXPECT_EQ(b.S_aa, Mat4(f.S.topLeftCorner<4, 4>()));
-    EXPECT_EQ(b.S_au, Vec4(f.S.block<4, 1>(0, 4)));
+    constexpr int a = kActuated, u = kUnactuated;
+    EXPECT_EQ(b.T_aa, MatU(f.T.topLeftCorner<a, a>()));
+    EXPECT_EQ(b.T_au, VecU(f.T.block<1, a>(u, 0).transpose()));
+    EXPECT_EQ(b.t_uu, f.T(u, u));
+    EXPECT_EQ(b.S_aa, MatU(f.S.topLeftCorner<a, a>()));
+    EXPECT_EQ(b.S_au, VecU(f.S.block<a, 1>(0, u)));
   }
 }
 
@@ -58,11 +66,11 @@ TEST(Hamiltonian, MomentaAndEnergy) {
   const Model model;
   Random rng;
   for (int n = 0; n < kSamples; ++n) {
-    const Vec5 q = rng.vec5(-1.5, 1.5), dq = rng.vec5(-3, 3);
-    Mat5 T;
+    const VecQ q = rng.vec_q(-1.5, 1.5), dq = rng.vec_q(-3, 3);
+    MatQ T;
     ASSERT_EQ(cholesky_factor(model, q, T), Status::kOk);
-    const Vec5 p = momenta(model, q, dq);
-    EXPECT_LT(error(p, Vec5(T.transpose() * model.mass_matrix(q) * dq)), 1e-12);
+    const VecQ p = momenta_at(model, q, dq);
+    EXPECT_LT(error(p, VecQ(T.transpose() * model.mass_matrix(q) * dq)), 1e-12);
     EXPECT_NEAR(0.5 * p.squaredNorm() + model.potential_energy(q), model.energy(q, dq),
                 1e-12 * std::abs(model.energy(q, dq)));
   }
@@ -72,16 +80,16 @@ TEST(Hamiltonian, PhFlowEqualsLagrangianFlow) {
   const Model model;
   Random rng;
   for (int n = 0; n < kSamples; ++n) {
-    const Vec5 q = rng.vec5(-1.5, 1.5), dq = rng.vec5(-3, 3);
-    const Vec4 u = rng.vec4(-50, 50);
-    Vec5 ddq;
+    const VecQ q = rng.vec_q(-1.5, 1.5), dq = rng.vec_q(-3, 3);
+    const VecU u = rng.vec_u(-50, 50);
+    VecQ ddq;
     ASSERT_EQ(model.forward_dynamics(q, dq, u, ddq), Status::kOk);
-    const Vec5 p = momenta(model, q, dq);
-    Vec5 dq_ph, dp_ph;
+    const VecQ p = momenta_at(model, q, dq);
+    VecQ dq_ph, dp_ph;
     ASSERT_EQ(ph_dynamics(model, q, p, u, dq_ph, dp_ph), Status::kOk);
     EXPECT_LT(error(dq_ph, dq), 1e-12);
     // d/dt p(q(t), dq(t)) along the Lagrangian trajectory through (q, dq) with acceleration ddq.
-    const Vec5 dp = derivative([&](double t) { return momenta(model, q + t * dq, dq + t * ddq); });
+    const VecQ dp = derivative([&](double t) { return momenta_at(model, q + t * dq, dq + t * ddq); });
     EXPECT_LT(error(dp_ph, dp), kFdTol) << "u = " << u.transpose();
   }
 }

@@ -1,11 +1,13 @@
 // Swing-phase model: structural properties of M, C, G and analytic derivatives against finite
-// differences, plus an independent recomputation of the energy from the link velocities.
+// differences, plus an independent recomputation of the energy from the link velocities, and the
+// small factorizations of the hot paths against Eigen.
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <array>
 #include <cmath>
+#include <cstdint>
 
 #include "test_util.hpp"
 
@@ -23,11 +25,11 @@ TEST(Model, MassMatrixIsSymmetricPositiveDefiniteAndIndependentOfQ5) {
   const Model model;
   Random rng;
   for (int n = 0; n < kSamples; ++n) {
-    Vec5 q = rng.vec5(-1.5, 1.5);
-    const Mat5 M = model.mass_matrix(q);
+    VecQ q = rng.vec_q(-1.5, 1.5);
+    const MatQ M = model.mass_matrix(q);
     EXPECT_LT((M - M.transpose()).norm(), 1e-12 * M.norm());
-    EXPECT_GT(Eigen::SelfAdjointEigenSolver<Mat5>(M).eigenvalues().minCoeff(), 0.0);
-    q[4] += rng.uniform(-3, 3);
+    EXPECT_GT(Eigen::SelfAdjointEigenSolver<MatQ>(M).eigenvalues().minCoeff(), 0.0);
+    q[kUnactuated] += rng.uniform(-3, 3);
     EXPECT_LT(error(model.mass_matrix(q), M), 1e-12);
   }
 }
@@ -36,11 +38,11 @@ TEST(Model, MassMatrixPartialsMatchFiniteDifferences) {
   const Model model;
   Random rng;
   for (int n = 0; n < kSamples; ++n) {
-    const Vec5 q = rng.vec5(-1.5, 1.5);
-    std::array<Mat5, 4> dM;
+    const VecQ q = rng.vec_q(-1.5, 1.5);
+    std::array<MatQ, kActuated> dM;
     model.mass_matrix_partials(q, dM);
-    for (int i = 0; i < 4; ++i) {
-      const Mat5 fd = derivative([&](double t) { return model.mass_matrix(q + t * Vec5::Unit(i)); });
+    for (int i = 0; i < kActuated; ++i) {
+      const MatQ fd = derivative([&](double t) { return model.mass_matrix(q + t * VecQ::Unit(i)); });
       EXPECT_LT(error(dM[i], fd), kFdTol) << "dM/dq" << i + 1;
     }
   }
@@ -50,18 +52,18 @@ TEST(Model, MdotMinusTwoCIsSkewAndCdqIsTheCoriolisVector) {
   const Model model;
   Random rng;
   for (int n = 0; n < kSamples; ++n) {
-    const Vec5 q = rng.vec5(-1.5, 1.5), dq = rng.vec5(-3, 3);
-    const Mat5 Mdot = derivative([&](double t) { return model.mass_matrix(q + t * dq); });
-    const Mat5 C = model.coriolis_matrix(q, dq);
-    const Mat5 N = Mdot - 2 * C;
+    const VecQ q = rng.vec_q(-1.5, 1.5), dq = rng.vec_q(-3, 3);
+    const MatQ Mdot = derivative([&](double t) { return model.mass_matrix(q + t * dq); });
+    const MatQ C = model.coriolis_matrix(q, dq);
+    const MatQ N = Mdot - 2 * C;
     EXPECT_LT((N + N.transpose()).norm() / Mdot.norm(), kFdTol);
-    const Vec5 c = model.coriolis_vector(q, dq);
+    const VecQ c = model.coriolis_vector(q, dq);
     EXPECT_LT(error(c, C * dq), 1e-12);
     // Skew-symmetry alone does not pin C dq; the Euler-Lagrange equations do:
     // c = Mdot dq - 1/2 d/dq (dq' M dq).
-    Vec5 lagrange = Mdot * dq;
-    for (int j = 0; j < 5; ++j)
-      lagrange[j] -= derivative([&](double t) { return model.kinetic_energy(q + t * Vec5::Unit(j), dq); });
+    VecQ lagrange = Mdot * dq;
+    for (int j = 0; j < kDof; ++j)
+      lagrange[j] -= derivative([&](double t) { return model.kinetic_energy(q + t * VecQ::Unit(j), dq); });
     EXPECT_LT(error(c, lagrange), kFdTol);
   }
 }
@@ -69,11 +71,11 @@ TEST(Model, MdotMinusTwoCIsSkewAndCdqIsTheCoriolisVector) {
 // d/dt along the motion that leaves (q, dq) with acceleration a under u held: of ddq, or of the
 // jerk. Central differences with h = 2e-6: the accelerations of the random states below change
 // fast, and at the default 1e-5 the h^2 truncation reaches 1e-7 relative.
-Vec5 rate_along_motion(const Model& model, const Vec5& q, const Vec5& dq, const Vec5& a, const Vec4& u,
+VecQ rate_along_motion(const Model& model, const VecQ& q, const VecQ& dq, const VecQ& a, const VecU& u,
                        bool of_jerk) {
   return derivative(
       [&](double s) {
-        Vec5 ddq, dddq;
+        VecQ ddq, dddq;
         EXPECT_EQ(model.jerk(q + s * dq, dq + s * a, u, ddq, dddq), Status::kOk);
         return of_jerk ? dddq : ddq;
       },
@@ -84,9 +86,9 @@ TEST(Model, JerkMatchesFiniteDifferencesAlongTheFlow) {
   const Model model;
   Random rng;
   for (int n = 0; n < kSamples; ++n) {
-    const Vec5 q = rng.vec5(-1.5, 1.5), dq = rng.vec5(-3, 3);
-    const Vec4 u = rng.vec4(-50, 50);
-    Vec5 ddq, dddq, a;
+    const VecQ q = rng.vec_q(-1.5, 1.5), dq = rng.vec_q(-3, 3);
+    const VecU u = rng.vec_u(-50, 50);
+    VecQ ddq, dddq, a;
     ASSERT_EQ(model.jerk(q, dq, u, ddq, dddq), Status::kOk);
     ASSERT_EQ(model.forward_dynamics(q, dq, u, a), Status::kOk);
     EXPECT_EQ(ddq, a);
@@ -101,23 +103,23 @@ TEST(Model, TorqueStepJumpsMatchTheTwoMotionsThatLeaveTheState) {
   const Model model;
   Random rng;
   for (int n = 0; n < kSamples; ++n) {
-    const Vec5 q = rng.vec5(-1.5, 1.5), dq = rng.vec5(-3, 3);
-    const Vec4 u_before = rng.vec4(-50, 50), u_after = rng.vec4(-50, 50);
-    const Model::TorqueStep step = model.torque_step(q, dq, u_before, u_after);
-    ASSERT_EQ(step.status, Status::kOk);
-    Vec5 a_after, a_before, j_after, j_before;
+    const VecQ q = rng.vec_q(-1.5, 1.5), dq = rng.vec_q(-3, 3);
+    const VecU u_before = rng.vec_u(-50, 50), u_after = rng.vec_u(-50, 50);
+    Model::TorqueStep step;
+    ASSERT_EQ(model.torque_step(q, dq, u_before, u_after, step), Status::kOk);
+    VecQ a_after, a_before, j_after, j_before;
     Vec2 force;
     ASSERT_EQ(model.forward_dynamics(q, dq, u_after, a_after, force), Status::kOk);
     ASSERT_EQ(model.jerk(q, dq, u_after, a_after, j_after), Status::kOk);
     ASSERT_EQ(model.jerk(q, dq, u_before, a_before, j_before), Status::kOk);
     EXPECT_EQ(step.ddq, a_after);
     EXPECT_EQ(step.stance_force, force);
-    Vec10 d1, d2;
-    d1 << Vec5::Zero(), a_after - a_before;
+    VecX d1, d2;
+    d1 << VecQ::Zero(), a_after - a_before;
     d2 << a_after - a_before, j_after - j_before;
     EXPECT_LT(error(step.d1, d1), 1e-12);
     EXPECT_LT(error(step.d2, d2), 1e-12);
-    Vec10 d3;
+    VecX d3;
     d3 << j_after - j_before, rate_along_motion(model, q, dq, a_after, u_after, true) -
                                   rate_along_motion(model, q, dq, a_before, u_before, true);
     // torque_step differences forward with a step of ~sqrt(eps): its truncation error reaches
@@ -125,7 +127,7 @@ TEST(Model, TorqueStepJumpsMatchTheTwoMotionsThatLeaveTheState) {
     // at a quarter of its step to 1e-8). Its rounding error, ~eps |jerk| / h, does not shrink
     // with du: ~1e-3 in D3, which over a 1 ms interval moves the offset by ~1e-13.
     EXPECT_LT(error(step.d3, d3), 1e-5);
-    EXPECT_GT(step.d3.tail<5>().norm(), 1.0);  // a meaningful scale for the comparison
+    EXPECT_GT(step.d3.tail<kDof>().norm(), 1.0);  // a meaningful scale for the comparison
   }
 }
 
@@ -134,25 +136,25 @@ TEST(Model, TorqueStepFromRestIsFinite) {
   // motion after the step stays at rest (ddq = 0): the difference step must come from the motion
   // before it, or it overflows.
   const Model model;
-  Vec5 q = (Vec5() << 0.3, -0.2, 0.4, 0.6, 0.1).finished();
-  for (int i = 0; i < 20; ++i) q[4] -= model.center_of_mass(q).x() / model.center_of_mass(q).y();
+  VecQ q = (VecQ() << 0.3, -0.2, 0.4, 0.6, 0.1).finished();
+  for (int i = 0; i < 20; ++i) q[kUnactuated] -= model.center_of_mass(q).x() / model.center_of_mass(q).y();
   ASSERT_LT(std::abs(model.center_of_mass(q).x()), 1e-15);
-  const Vec5 dq = Vec5::Zero();
-  const Vec4 u_after = model.gravity_vector(q).head<4>(), u_before = u_after + Vec4(6, -3, 2, 1);
-  const Model::TorqueStep step = model.torque_step(q, dq, u_before, u_after);
-  ASSERT_EQ(step.status, Status::kOk);
+  const VecQ dq = VecQ::Zero();
+  const VecU u_after = model.gravity_vector(q).head<kActuated>(), u_before = u_after + VecU(6, -3, 2, 1);
+  Model::TorqueStep step;
+  ASSERT_EQ(model.torque_step(q, dq, u_before, u_after, step), Status::kOk);
   EXPECT_LT(step.ddq.norm(), 1e-12);
-  Vec5 a_before, j_before, a_after, j_after;
+  VecQ a_before, j_before, a_after, j_after;
   ASSERT_EQ(model.jerk(q, dq, u_before, a_before, j_before), Status::kOk);
   ASSERT_EQ(model.jerk(q, dq, u_after, a_after, j_after), Status::kOk);
-  Vec10 d3;
+  VecX d3;
   d3 << j_after - j_before, rate_along_motion(model, q, dq, a_after, u_after, true) -
                                 rate_along_motion(model, q, dq, a_before, u_before, true);
   EXPECT_LT(error(step.d3, d3), 1e-5);
   EXPECT_GT(step.d3.norm(), 1.0);
   // No step at all: nothing jumps, and nothing is divided by zero.
-  const Model::TorqueStep none = model.torque_step(q, dq, u_after, u_after);
-  ASSERT_EQ(none.status, Status::kOk);
+  Model::TorqueStep none;
+  ASSERT_EQ(model.torque_step(q, dq, u_after, u_after, none), Status::kOk);
   EXPECT_LT(none.d1.norm() + none.d2.norm() + none.d3.norm(), 1e-12);
 }
 
@@ -160,9 +162,9 @@ TEST(Model, ForwardDynamicsWithTheStanceForceIsBothCallsInOne) {
   const Model model;
   Random rng;
   for (int n = 0; n < kSamples; ++n) {
-    const Vec5 q = rng.vec5(-1.5, 1.5), dq = rng.vec5(-3, 3);
-    const Vec4 u = rng.vec4(-50, 50);
-    Vec5 a, b;
+    const VecQ q = rng.vec_q(-1.5, 1.5), dq = rng.vec_q(-3, 3);
+    const VecU u = rng.vec_u(-50, 50);
+    VecQ a, b;
     Vec2 force;
     ASSERT_EQ(model.forward_dynamics(q, dq, u, a), Status::kOk);
     ASSERT_EQ(model.forward_dynamics(q, dq, u, b, force), Status::kOk);
@@ -180,10 +182,10 @@ TEST(Model, GravityVectorIsTheGradientOfThePotential) {
   const Model model;
   Random rng;
   for (int n = 0; n < kSamples; ++n) {
-    const Vec5 q = rng.vec5(-3, 3);
-    Vec5 fd;
-    for (int j = 0; j < 5; ++j)
-      fd[j] = derivative([&](double t) { return model.potential_energy(q + t * Vec5::Unit(j)); });
+    const VecQ q = rng.vec_q(-3, 3);
+    VecQ fd;
+    for (int j = 0; j < kDof; ++j)
+      fd[j] = derivative([&](double t) { return model.potential_energy(q + t * VecQ::Unit(j)); });
     EXPECT_LT(error(model.gravity_vector(q), fd), kFdTol);
   }
 }
@@ -192,10 +194,10 @@ TEST(Model, PointJacobiansMatchFiniteDifferences) {
   const Model model;
   Random rng;
   for (int n = 0; n < kSamples; ++n) {
-    const Vec5 q = rng.vec5(-3, 3), dq = rng.vec5(-3, 3);
-    const Mat25 Jf = model.swing_foot_jacobian(q), Jc = model.center_of_mass_jacobian(q);
-    for (int j = 0; j < 5; ++j) {
-      const Vec5 e = Vec5::Unit(j);
+    const VecQ q = rng.vec_q(-3, 3), dq = rng.vec_q(-3, 3);
+    const Mat2Q Jf = model.swing_foot_jacobian(q), Jc = model.center_of_mass_jacobian(q);
+    for (int j = 0; j < kDof; ++j) {
+      const VecQ e = VecQ::Unit(j);
       EXPECT_LT(error(Jf.col(j), derivative([&](double t) { return model.swing_foot(q + t * e); })), kFdTol);
       EXPECT_LT(error(Jc.col(j), derivative([&](double t) { return model.center_of_mass(q + t * e); })), kFdTol);
     }
@@ -207,19 +209,19 @@ TEST(Model, ThetaIsQ5PlusAStanceLegAngle) {
   const Model model;
   Random rng;
   for (int n = 0; n < kSamples; ++n) {
-    const Vec5 q = rng.vec5(-0.8, 0.8);
-    Vec5 fd;
-    for (int j = 0; j < 5; ++j)
-      fd[j] = derivative([&](double t) { return model.theta(q + t * Vec5::Unit(j)); });
-    const Vec5 grad = model.theta_gradient(q);
+    const VecQ q = rng.vec_q(-0.8, 0.8);
+    VecQ fd;
+    for (int j = 0; j < kDof; ++j)
+      fd[j] = derivative([&](double t) { return model.theta(q + t * VecQ::Unit(j)); });
+    const VecQ grad = model.theta_gradient(q);
     EXPECT_LT(error(grad, fd), kFdTol);
-    EXPECT_NEAR(grad[4], 1.0, 1e-12);
+    EXPECT_NEAR(grad[kUnactuated], 1.0, 1e-12);
     // theta - q5 = beta(q1, q3): unchanged by the swing leg and by q5.
-    Vec5 q2 = q;
+    VecQ q2 = q;
     q2[1] += 0.7;
     q2[3] -= 0.4;
-    q2[4] += 0.3;
-    EXPECT_NEAR(model.theta(q2) - q2[4], model.theta(q) - q[4], 1e-12);
+    q2[kUnactuated] += 0.3;
+    EXPECT_NEAR(model.theta(q2) - q2[kUnactuated], model.theta(q) - q[kUnactuated], 1e-12);
     // Sign convention: positive when the hip is ahead of the stance foot.
     EXPECT_EQ(model.theta(q) > 0, model.hip(q).x() > 0);
   }
@@ -227,7 +229,7 @@ TEST(Model, ThetaIsQ5PlusAStanceLegAngle) {
 
 // CoMs of the five links rebuilt from the named points and the parameters, in the order of the
 // absolute angles (stance tibia, stance femur, torso, swing femur, swing tibia).
-std::array<Vec2, 5> link_coms(const Model& model, const Vec5& q) {
+std::array<Vec2, kDof> link_coms(const Model& model, const VecQ& q) {
   const Parameters& p = model.parameters();
   const Points pt = model.points(q);
   auto along = [](const Vec2& from, const Vec2& to, double d) {
@@ -243,17 +245,17 @@ TEST(Model, EnergyMomentumAndComAgreeWithTheLinkVelocities) {
   // An independent derivation of M: sum over links of translational + rotational energy.
   const Model model;
   const Parameters& p = model.parameters();
-  const std::array<double, 5> m{p.tibia.mass, p.femur.mass, p.torso.mass, p.femur.mass, p.tibia.mass};
-  const std::array<double, 5> I{p.tibia.inertia, p.femur.inertia, p.torso.inertia, p.femur.inertia,
+  const std::array<double, kDof> m{p.tibia.mass, p.femur.mass, p.torso.mass, p.femur.mass, p.tibia.mass};
+  const std::array<double, kDof> I{p.tibia.inertia, p.femur.inertia, p.torso.inertia, p.femur.inertia,
                                 p.tibia.inertia};
   Random rng;
   for (int n = 0; n < kSamples; ++n) {
-    const Vec5 q = rng.vec5(-1.5, 1.5), dq = rng.vec5(-3, 3);
-    const std::array<Vec2, 5> c = link_coms(model, q);
-    const Vec5 dphi = model.absolute_angles(dq);
+    const VecQ q = rng.vec_q(-1.5, 1.5), dq = rng.vec_q(-3, 3);
+    const std::array<Vec2, kDof> c = link_coms(model, q);
+    const VecQ dphi = model.absolute_angles(dq);
     double ke = 0, sigma = 0, pe = 0;
     Vec2 com = Vec2::Zero();
-    for (int k = 0; k < 5; ++k) {
+    for (int k = 0; k < kDof; ++k) {
       // |dq| is large here, so a smaller step keeps the h^2 |dq|^3 truncation error down.
       const Vec2 v = derivative([&](double t) { return link_coms(model, q + t * dq)[k]; }, 1e-6);
       ke += 0.5 * m[k] * v.squaredNorm() + 0.5 * I[k] * dphi[k] * dphi[k];
@@ -264,7 +266,7 @@ TEST(Model, EnergyMomentumAndComAgreeWithTheLinkVelocities) {
     }
     EXPECT_NEAR(model.kinetic_energy(q, dq), ke, kFdTol * std::max(1.0, ke));
     EXPECT_NEAR(model.angular_momentum(q, dq), sigma, kFdTol * std::max(1.0, std::abs(sigma)));
-    EXPECT_NEAR(model.angular_momentum(q, dq), (model.mass_matrix(q) * dq)(4), 1e-12 * std::abs(sigma) + 1e-12);
+    EXPECT_NEAR(model.angular_momentum(q, dq), (model.mass_matrix(q) * dq)(kUnactuated), 1e-12 * std::abs(sigma) + 1e-12);
     EXPECT_NEAR(model.potential_energy(q), pe, 1e-10 * std::abs(pe));
     EXPECT_LT(error(model.center_of_mass(q), Vec2(com / p.total_mass())), 1e-12);
   }
@@ -275,7 +277,7 @@ TEST(Model, PointsPreserveLinkLengthsAndAngles) {
   const Parameters& p = model.parameters();
   Random rng;
   for (int n = 0; n < kSamples; ++n) {
-    const Vec5 q = rng.vec5(-3, 3);
+    const VecQ q = rng.vec_q(-3, 3);
     const Points pt = model.points(q);
     EXPECT_EQ(pt.stance_foot, Vec2::Zero());
     EXPECT_NEAR((pt.stance_knee - pt.stance_foot).norm(), p.tibia.length, 1e-12);
@@ -287,10 +289,10 @@ TEST(Model, PointsPreserveLinkLengthsAndAngles) {
     EXPECT_LT(error(pt.swing_foot, model.swing_foot(q)), 1e-14);
     // q5 is the absolute torso angle from the upward vertical, positive toward +x.
     const Vec2 torso = (pt.torso_top - pt.hip) / p.torso.length;
-    EXPECT_LT(error(torso, Vec2(std::sin(q[4]), std::cos(q[4]))), 1e-12);
+    EXPECT_LT(error(torso, Vec2(std::sin(q[kUnactuated]), std::cos(q[kUnactuated]))), 1e-12);
   }
   // Knee flexion (q3 > 0) brings the stance knee forward of the foot-hip line (the physical bend).
-  Vec5 q = Vec5::Zero();
+  VecQ q = VecQ::Zero();
   q[2] = 0.4;
   EXPECT_GT(model.points(q).stance_knee.x(), model.hip(q).x() / 2);
 }
@@ -299,12 +301,53 @@ TEST(Model, RotorInertiaIsReflectedOnTheActuatedJoints) {
   Parameters p = Parameters::rabbit();
   p.rotor_inertia = 0.000332;
   const Model with_rotors(p), without;
-  const Vec5 q = Random().vec5(-1, 1);
-  Vec5 expected = Vec5::Constant(0.000332 * 50 * 50);
-  expected[4] = 0;  // no rotor on the unactuated torso angle
-  const Mat5 diff = with_rotors.mass_matrix(q) - without.mass_matrix(q);
-  EXPECT_LT(error(diff, Mat5(expected.asDiagonal())), 1e-12);
+  const VecQ q = Random().vec_q(-1, 1);
+  VecQ expected = VecQ::Constant(0.000332 * 50 * 50);
+  expected[kUnactuated] = 0;  // no rotor on the unactuated torso angle
+  const MatQ diff = with_rotors.mass_matrix(q) - without.mass_matrix(q);
+  EXPECT_LT(error(diff, MatQ(expected.asDiagonal())), 1e-12);
 }
+
+// The hand-written factorizations of factorizations.hpp (M's L D L', T with M^{-1} = T T', the
+// triangular inverse) against Eigen's LLT and inverse, at both sizes the library uses them.
+template <int N>
+void expect_factorizations_match_eigen(std::uint32_t seed) {
+  using Mat = Eigen::Matrix<double, N, N>;
+  using Vec = Eigen::Matrix<double, N, 1>;
+  const auto rel = [](const auto& a, const auto& b) { return (a - b).norm() / b.norm(); };
+  Random rng(seed);
+  for (int n = 0; n < 5; ++n) {
+    const Mat M = test::random_spd<N>(rng, 0.1, 10.0);
+    const Eigen::LLT<Mat> llt(M);
+    ASSERT_EQ(llt.info(), Eigen::Success);
+    Ldlt<N> f;
+    ASSERT_TRUE(ldlt(M, f));
+    const Mat L = Mat(f.L.template triangularView<Eigen::StrictlyLower>()) + Mat::Identity();
+    EXPECT_LT(rel(Mat(L * f.inv_d.cwiseInverse().asDiagonal() * L.transpose()), M), 1e-12) << "L D L'";
+    Vec b;
+    for (int i = 0; i < N; ++i) b[i] = rng.uniform(-1, 1);
+    EXPECT_LT(rel(ldlt_solve(f, b), Vec(llt.solve(b))), 1e-12) << "ldlt_solve";
+    Mat T;
+    ASSERT_EQ(inverse_cholesky_factor(M, T), Status::kOk);
+    EXPECT_EQ(Mat(T.template triangularView<Eigen::StrictlyUpper>()), Mat::Zero());
+    EXPECT_LT(rel(Mat(T * T.transpose()), Mat(M.inverse())), 1e-12) << "inverse_cholesky_factor";
+    const Mat Lc = llt.matrixL();
+    const Mat Li = lower_inverse(Lc);
+    EXPECT_EQ(Mat(Li.template triangularView<Eigen::StrictlyUpper>()), Mat::Zero());
+    EXPECT_LT(rel(Li, Mat(Lc.inverse())), 1e-12) << "lower_inverse";
+  }
+  // Not positive definite: both factorizations refuse it, as LLT does.
+  Mat M = test::random_spd<N>(rng, 0.1, 10.0);
+  M -= 0.2 * Mat::Identity();
+  ASSERT_NE(Eigen::LLT<Mat>(M).info(), Eigen::Success);
+  Ldlt<N> f;
+  EXPECT_FALSE(ldlt(M, f));
+  Mat T;
+  EXPECT_EQ(inverse_cholesky_factor(M, T), Status::kNotPositiveDefinite);
+}
+
+TEST(Factorizations, MatchEigenAtTheConfigurationSize) { expect_factorizations_match_eigen<kDof>(51); }
+TEST(Factorizations, MatchEigenAtTheActuatedSize) { expect_factorizations_match_eigen<kActuated>(52); }
 
 }  // namespace
 }  // namespace bipedpbc

@@ -65,7 +65,7 @@ namespace bipedpbc {
 namespace test {
 // Declared only, for the unevaluated operands of noexcept() below.
 const Model& m() noexcept;
-Vec5& out5() noexcept;
+VecQ& out_q() noexcept;
 }  // namespace test
 namespace {
 
@@ -91,30 +91,30 @@ const Model& model() {
   static const Model m;
   return m;
 }
-const Vec5 kQ = (Vec5() << -0.1, 0.4, 0.2, 0.3, 0.05).finished();
-const Vec5 kDq = (Vec5() << 0.5, -1.0, 0.8, -0.6, 0.3).finished();
-const Vec4 kU = (Vec4() << 10, -20, 5, 15).finished();
+const VecQ kQ = (VecQ() << -0.1, 0.4, 0.2, 0.3, 0.05).finished();
+const VecQ kDq = (VecQ() << 0.5, -1.0, 0.8, -0.6, 0.3).finished();
+const VecU kU = (VecU() << 10, -20, 5, 15).finished();
 
 // Compile-time: the real-time API cannot throw.
 using test::m;
-using test::out5;
+using test::out_q;
 static_assert(noexcept(m().mass_matrix(kQ)));
 static_assert(noexcept(m().coriolis_vector(kQ, kDq)));
 static_assert(noexcept(m().coriolis_matrix(kQ, kDq)));
 static_assert(noexcept(m().gravity_vector(kQ)));
-static_assert(noexcept(m().forward_dynamics(kQ, kDq, kU, out5())));
-static_assert(noexcept(m().impact(kQ, kDq)));
+static_assert(noexcept(m().forward_dynamics(kQ, kDq, kU, out_q())));
+static_assert(noexcept(m().impact(kQ, kDq, std::declval<ImpactResult&>())));
 static_assert(noexcept(m().swing_foot_jacobian(kQ)));
 static_assert(noexcept(m().theta_gradient(kQ)));
-static_assert(noexcept(cholesky_factor(m(), kQ, std::declval<Mat5&>())));
-static_assert(noexcept(ph_form(m(), kQ, kDq)));
-static_assert(noexcept(ph_dynamics(m(), kQ, kDq, kU, out5(), out5())));
+static_assert(noexcept(cholesky_factor(m(), kQ, std::declval<MatQ&>())));
+static_assert(noexcept(ph_form(m(), kQ, kDq, std::declval<PhForm&>())));
+static_assert(noexcept(ph_dynamics(m(), kQ, kDq, kU, out_q(), out_q())));
 static_assert(noexcept(std::declval<OdeSolver&>().reset(0.0, nullptr)));
-static_assert(noexcept(std::declval<OdeSolver&>().advance(1.0, nullptr)));
-static_assert(noexcept(std::declval<Controller&>().compute(kQ, kDq, std::declval<Vec4&>())));
-static_assert(noexcept(std::declval<IdaPbc&>().compute(kQ, kDq, std::declval<Vec4&>())));
-static_assert(noexcept(std::declval<PassivityHzd&>().compute(kQ, kDq, std::declval<Vec4&>())));
-static_assert(noexcept(std::declval<IoLinearization&>().compute(kQ, kDq, std::declval<Vec4&>())));
+static_assert(noexcept(std::declval<OdeSolver&>().advance(1.0, nullptr, std::declval<OdeSolver::Result&>())));
+static_assert(noexcept(std::declval<const Controller&>().compute(kQ, kDq, std::declval<ControlOutput&>())));
+static_assert(noexcept(std::declval<const IdaPbc&>().compute(kQ, kDq, std::declval<ControlOutput&>())));
+static_assert(noexcept(std::declval<const PassivityHzd&>().compute(kQ, kDq, std::declval<ControlOutput&>())));
+static_assert(noexcept(std::declval<const IoLinearization&>().compute(kQ, kDq, std::declval<ControlOutput&>())));
 
 #if BIPEDPBC_COUNT_MALLOC
 TEST(NoMalloc, TheCounterSeesAllocations) {
@@ -144,12 +144,12 @@ TEST(NoMallocDeathTest, EigenGuardAborts) {
 #endif
 
 TEST(NoMalloc, ModelAndPhFormFunctions) {
-  Mat5 M, T, C;
-  Vec5 c, g, ddq, dq, dp;
-  std::array<Mat5, 4> dM;
+  MatQ M, T, C;
+  VecQ c, g, ddq, dq, dp;
+  std::array<MatQ, kActuated> dM;
   ImpactResult r;
   PhForm f;
-  Status s1 = Status::kNotFinite, s2 = s1, s3 = s1;
+  Status s1 = Status::kNotFinite, s2 = s1, s3 = s1, s4 = s1, s5 = s1;
   const long n = allocations_in([&] {
     M = model().mass_matrix(kQ);
     model().mass_matrix_partials(kQ, dM);
@@ -157,27 +157,27 @@ TEST(NoMalloc, ModelAndPhFormFunctions) {
     c = model().coriolis_vector(kQ, kDq);
     g = model().gravity_vector(kQ);
     s1 = model().forward_dynamics(kQ, kDq, kU, ddq);
-    r = model().impact(kQ, kDq);
-    s2 = cholesky_factor(model(), kQ, T);
-    f = ph_form(model(), kQ, kDq);
-    s3 = ph_dynamics(model(), kQ, kDq, kU, dq, dp);
+    s2 = model().impact(kQ, kDq, r);
+    s3 = cholesky_factor(model(), kQ, T);
+    s4 = ph_form(model(), kQ, kDq, f);
+    s5 = ph_dynamics(model(), kQ, kDq, kU, dq, dp);
   });
   EXPECT_EQ(n, 0);
   // The calls did their work (nothing was optimised into a no-op).
   EXPECT_EQ(s1, Status::kOk);
   EXPECT_EQ(s2, Status::kOk);
   EXPECT_EQ(s3, Status::kOk);
-  EXPECT_EQ(r.status, Status::kOk);
-  EXPECT_EQ(f.status, Status::kOk);
+  EXPECT_EQ(s4, Status::kOk);
+  EXPECT_EQ(s5, Status::kOk);
   EXPECT_GT(M.trace(), 0.0);
 }
 
 int passive_rhs(double, const double* x, double* dx, void* user) noexcept {
-  const Vec5 q = Eigen::Map<const Vec5>(x), dq = Eigen::Map<const Vec5>(x + 5);
-  Vec5 ddq;
-  if (static_cast<const Model*>(user)->forward_dynamics(q, dq, Vec4::Zero(), ddq) != Status::kOk) return -1;
-  Eigen::Map<Vec5>{dx} = dq;
-  Eigen::Map<Vec5>{dx + 5} = ddq;
+  const VecQ q = Eigen::Map<const VecQ>(x), dq = Eigen::Map<const VecQ>(x + kDof);
+  VecQ ddq;
+  if (static_cast<const Model*>(user)->forward_dynamics(q, dq, VecU::Zero(), ddq) != Status::kOk) return -1;
+  Eigen::Map<VecQ>{dx} = dq;
+  Eigen::Map<VecQ>{dx + kDof} = ddq;
   return 0;
 }
 
@@ -185,23 +185,23 @@ int passive_rhs(double, const double* x, double* dx, void* user) noexcept {
 void expect_ode_rounds_allocate_nothing(OdeOptions::Method method) {
   OdeOptions options;
   options.method = method;
-  OdeSolver solver(10, &passive_rhs, const_cast<Model*>(&model()), options);
+  OdeSolver solver(kStateSize, &passive_rhs, const_cast<Model*>(&model()), options);
   for (int round = 0; round < 3; ++round) {
-    double x[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0.5};
+    double x[kStateSize] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0.5};
     OdeSolver::Result r;
-    Status s = Status::kNotFinite;
+    Status s_reset = Status::kNotFinite, s_advance = s_reset;
     const long n = allocations_in([&] {
-      s = solver.reset(0.0, x);
-      r = solver.advance(0.2, x);
+      s_reset = solver.reset(0.0, x);
+      s_advance = solver.advance(0.2, x, r);
     });
     EXPECT_EQ(n, 0) << "round " << round;
-    EXPECT_EQ(s, Status::kOk);
-    EXPECT_EQ(r.status, Status::kOk);
+    EXPECT_EQ(s_reset, Status::kOk);
+    EXPECT_EQ(s_advance, Status::kOk);
     EXPECT_DOUBLE_EQ(r.t, 0.2);
   }
 }
 
-// The control step of each controller (DESIGN §1: 1 kHz with no heap allocation). The gait is
+// The control step of each controller (a 1 kHz loop must not touch the heap). The gait is
 // the shipped one, found from this file's path.
 const Gait& shipped_gait() {
   static const Gait g = [] {
@@ -213,37 +213,37 @@ const Gait& shipped_gait() {
   return g;
 }
 
-void expect_compute_allocates_nothing(Controller& c) {
+void expect_compute_allocates_nothing(const Controller& c) {
   // A state near the gait's start, off the manifold, and one in the middle of the step.
-  const Vec5 q1 = (Vec5() << 0.66, -0.02, 0.41, 0.15, 0.23).finished();
-  const Vec5 dq1 = (Vec5() << -1.4, 0.08, -0.1, 2.5, -0.2).finished();
-  Vec4 u1 = Vec4::Zero(), u2 = Vec4::Zero();
+  const VecQ q1 = (VecQ() << 0.66, -0.02, 0.41, 0.15, 0.23).finished();
+  const VecQ dq1 = (VecQ() << -1.4, 0.08, -0.1, 2.5, -0.2).finished();
+  ControlOutput out1, out2;
   Status s1 = Status::kNotFinite, s2 = s1;
   double lyap = -1;
   const long n = allocations_in([&] {
-    s1 = c.compute(q1, dq1, u1);
-    s2 = c.compute(kQ, kDq, u2);
-    lyap = c.lyapunov();
+    s1 = c.compute(q1, dq1, out1);
+    s2 = c.compute(kQ, kDq, out2);
+    lyap = out2.lyapunov;
   });
   EXPECT_EQ(n, 0) << c.name();
   EXPECT_EQ(s1, Status::kOk) << c.name();
   EXPECT_EQ(s2, Status::kOk) << c.name();
-  EXPECT_GT(u1.norm(), 0.0) << c.name();
+  EXPECT_GT(out1.u.norm(), 0.0) << c.name();
   EXPECT_GE(lyap, 0.0) << c.name();
 }
 
 TEST(NoMalloc, IdaPbcCompute) {
-  IdaPbc c(model(), shipped_gait());
+  const IdaPbc c = test::default_ida_pbc(model(), shipped_gait());
   expect_compute_allocates_nothing(c);
 }
 
 TEST(NoMalloc, PassivityHzdCompute) {
-  PassivityHzd c(model(), shipped_gait(), 400.0 * Mat4::Identity(), 40.0 * Mat4::Identity());
+  const PassivityHzd c(model(), shipped_gait(), 400.0 * MatU::Identity(), 40.0 * MatU::Identity());
   expect_compute_allocates_nothing(c);
 }
 
 TEST(NoMalloc, IoLinearizationCompute) {
-  IoLinearization c(model(), shipped_gait(), 1e4 * Mat4::Identity(), 200.0 * Mat4::Identity());
+  const IoLinearization c(model(), shipped_gait(), 1e4 * MatU::Identity(), 200.0 * MatU::Identity());
   expect_compute_allocates_nothing(c);
 }
 
@@ -253,13 +253,12 @@ TEST(NoMalloc, OdeSolverAdams) { expect_ode_rounds_allocate_nothing(OdeOptions::
 // restarts at samples, the record (reserved by reset()) and an impact. Only ending the run
 // writes a reason string, so the window stops before that.
 void expect_walking_allocates_nothing(bool restart_at_samples) {
-  IdaPbc c(model(), shipped_gait());
+  const IdaPbc c = test::default_ida_pbc(model(), shipped_gait());
   SimulationOptions opt;
   opt.steps = 3;
   opt.restart_at_samples = restart_at_samples;
   Simulator sim(model(), c, opt);
-  const ZeroDynamics zd(model(), shipped_gait());
-  const GaitSample start = zd.sample_at(shipped_gait().theta_plus);
+  const State start = orbit_state(model(), shipped_gait(), shipped_gait().theta_plus);
   sim.reset(start.q, start.dq);
   Outcome o = Outcome::kSolverFailure;
   const long n = allocations_in([&] { o = sim.advance_to(0.8); });  // past the first impact

@@ -26,11 +26,11 @@ struct Passive {
 // x = (q, dq); never throws (the OdeRhs type requires noexcept).
 int passive_rhs(double, const double* x, double* dx, void* user) noexcept {
   const Model& model = static_cast<const Passive*>(user)->model;
-  const Vec5 q = Eigen::Map<const Vec5>(x), dq = Eigen::Map<const Vec5>(x + 5);
-  Vec5 ddq;
-  if (model.forward_dynamics(q, dq, Vec4::Zero(), ddq) != Status::kOk) return -1;
-  Eigen::Map<Vec5>{dx} = dq;
-  Eigen::Map<Vec5>{dx + 5} = ddq;
+  const VecQ q = Eigen::Map<const VecQ>(x), dq = Eigen::Map<const VecQ>(x + kDof);
+  VecQ ddq;
+  if (model.forward_dynamics(q, dq, VecU::Zero(), ddq) != Status::kOk) return -1;
+  Eigen::Map<VecQ>{dx} = dq;
+  Eigen::Map<VecQ>{dx + kDof} = ddq;
   return 0;
 }
 
@@ -38,16 +38,16 @@ int passive_rhs(double, const double* x, double* dx, void* user) noexcept {
 // g1 = t - 0.01 rises only, so a -1 direction must mask it.
 int hip_roots(double t, const double* x, double* g, void* user) noexcept {
   const Passive& p = *static_cast<const Passive*>(user);
-  g[0] = p.model.hip(Eigen::Map<const Vec5>(x)).y() - p.hip_height;
+  g[0] = p.model.hip(Eigen::Map<const VecQ>(x)).y() - p.hip_height;
   g[1] = t - 0.01;
   return 0;
 }
 
-Eigen::Matrix<double, 10, 1> initial_state() {
+VecX initial_state() {
   test::Random rng;
-  Eigen::Matrix<double, 10, 1> x;
-  x.head<5>() = rng.vec5(-0.3, 0.3);
-  x.tail<5>() = rng.vec5(-2, 2);
+  VecX x;
+  x.head<kDof>() = rng.vec_q(-0.3, 0.3);
+  x.tail<kDof>() = rng.vec_q(-2, 2);
   return x;
 }
 
@@ -57,17 +57,17 @@ double max_energy_drift(OdeOptions::Method method, double rtol) {
   OdeOptions options;
   options.method = method;
   options.rtol = options.atol = rtol;
-  OdeSolver solver(10, &passive_rhs, &user, options);
-  Eigen::Matrix<double, 10, 1> x = initial_state();
-  const double e0 = user.model.energy(x.head<5>(), x.tail<5>());
+  OdeSolver solver(kStateSize, &passive_rhs, &user, options);
+  VecX x = initial_state();
+  const double e0 = user.model.energy(x.head<kDof>(), x.tail<kDof>());
   EXPECT_GT(std::abs(e0), 100.0);  // ~ m g h of the upright robot: a meaningful scale
   EXPECT_EQ(solver.reset(0.0, x.data()), Status::kOk);
   double drift = 0;
   for (int k = 1; k <= 60; ++k) {
-    const OdeSolver::Result r = solver.advance(0.05 * k, x.data());
-    EXPECT_EQ(r.status, Status::kOk) << solver.last_message();
+    OdeSolver::Result r;
+    EXPECT_EQ(solver.advance(0.05 * k, x.data(), r), Status::kOk) << solver.last_message();
     EXPECT_DOUBLE_EQ(r.t, 0.05 * k);
-    drift = std::max(drift, std::abs(user.model.energy(x.head<5>(), x.tail<5>()) - e0) / std::abs(e0));
+    drift = std::max(drift, std::abs(user.model.energy(x.head<kDof>(), x.tail<kDof>()) - e0) / std::abs(e0));
   }
   return drift;
 }
@@ -87,31 +87,32 @@ TEST(OdeSolver, PassiveEnergyIsConservedWithBdf) {
 
 TEST(OdeSolver, StopsAtAFallingHipHeightRoot) {
   Passive user;
-  OdeSolver solver(10, &passive_rhs, &user, OdeOptions{}, 2, &hip_roots);
+  OdeSolver solver(kStateSize, &passive_rhs, &user, OdeOptions{}, 2, &hip_roots);
   const int directions[2] = {-1, -1};
   ASSERT_EQ(solver.set_root_direction(directions), Status::kOk);
   // Nearly upright (hip at 0.8 m) and tipping forward.
-  Eigen::Matrix<double, 10, 1> x0 = Eigen::Matrix<double, 10, 1>::Zero();
-  x0[4] = 0.5;
-  Eigen::Matrix<double, 10, 1> x = x0;
+  VecX x0 = VecX::Zero();
+  x0[kUnactuated] = 0.5;
+  VecX x = x0;
   ASSERT_EQ(solver.reset(0.0, x.data()), Status::kOk);
-  const OdeSolver::Result r = solver.advance(3.0, x.data());
-  ASSERT_EQ(r.status, Status::kOk) << solver.last_message();
+  OdeSolver::Result r;
+  ASSERT_EQ(solver.advance(3.0, x.data(), r), Status::kOk) << solver.last_message();
   ASSERT_TRUE(r.root);
   EXPECT_EQ(r.flag, 2);
   EXPECT_EQ(r.roots_found[0], -1);  // g0 falling
   EXPECT_EQ(r.roots_found[1], 0);   // g1 rose at t = 0.01 but is masked
   EXPECT_GT(r.t, 0.01);
   EXPECT_LT(r.t, 3.0);
-  const Vec5 q = x.head<5>(), dq = x.tail<5>();
+  const VecQ q = x.head<kDof>(), dq = x.tail<kDof>();
   EXPECT_NEAR(user.model.hip(q).y(), user.hip_height, 1e-9);
   EXPECT_LT(user.model.hip(q + 1e-3 * dq).y(), user.model.hip(q).y());  // really falling
 
   // The returned state belongs to the returned time: integrate to r.t without roots.
-  OdeSolver plain(10, &passive_rhs, &user);
-  Eigen::Matrix<double, 10, 1> y = x0;
+  OdeSolver plain(kStateSize, &passive_rhs, &user);
+  VecX y = x0;
   ASSERT_EQ(plain.reset(0.0, y.data()), Status::kOk);
-  ASSERT_EQ(plain.advance(r.t, y.data()).status, Status::kOk);
+  OdeSolver::Result ry;
+  ASSERT_EQ(plain.advance(r.t, y.data(), ry), Status::kOk);
   EXPECT_LT((y - x).norm(), 1e-7 * y.norm());
 }
 
@@ -119,15 +120,16 @@ TEST(OdeSolver, StopsAtAFallingHipHeightRoot) {
 constexpr double kWeightRtol = 1e-9;
 double weight_factor = 1.0;
 int tolerance_weights(double, const double* x, double* w, void*) noexcept {
-  for (int i = 0; i < 10; ++i) w[i] = weight_factor / (kWeightRtol * std::abs(x[i]) + kWeightRtol);
+  for (int i = 0; i < kStateSize; ++i) w[i] = weight_factor / (kWeightRtol * std::abs(x[i]) + kWeightRtol);
   return 0;
 }
 
 // One second of the passive motion; returns the CVODE steps taken.
-long run_passive(OdeSolver& solver, Eigen::Matrix<double, 10, 1>& x) {
+long run_passive(OdeSolver& solver, VecX& x) {
   x = initial_state();
   EXPECT_EQ(solver.reset(0.0, x.data()), Status::kOk);
-  EXPECT_EQ(solver.advance(1.0, x.data()).status, Status::kOk) << solver.last_message();
+  OdeSolver::Result r;
+  EXPECT_EQ(solver.advance(1.0, x.data(), r), Status::kOk) << solver.last_message();
   return solver.steps();
 }
 
@@ -135,9 +137,9 @@ TEST(OdeSolver, UsesTheCallersErrorWeights) {
   Passive user;
   OdeOptions options;
   options.rtol = options.atol = kWeightRtol;
-  OdeSolver by_tolerances(10, &passive_rhs, &user, options), by_weights(10, &passive_rhs, &user, options);
+  OdeSolver by_tolerances(kStateSize, &passive_rhs, &user, options), by_weights(kStateSize, &passive_rhs, &user, options);
   ASSERT_EQ(by_weights.set_error_weights(&tolerance_weights), Status::kOk);
-  Eigen::Matrix<double, 10, 1> a, b;
+  VecX a, b;
   weight_factor = 1.0;
   const long steps_a = run_passive(by_tolerances, a), steps_b = run_passive(by_weights, b);
   // The same weights: the same steps and, up to how rtol |x| + atol is rounded (bit for bit on
@@ -146,9 +148,9 @@ TEST(OdeSolver, UsesTheCallersErrorWeights) {
   EXPECT_LT((a - b).norm(), 1e-13 * a.norm());
   // Weights 100 times smaller accept 100 times larger errors: fewer steps, a different result.
   weight_factor = 0.01;
-  OdeSolver loose(10, &passive_rhs, &user, options);
+  OdeSolver loose(kStateSize, &passive_rhs, &user, options);
   ASSERT_EQ(loose.set_error_weights(&tolerance_weights), Status::kOk);
-  Eigen::Matrix<double, 10, 1> c;
+  VecX c;
   EXPECT_LT(run_passive(loose, c), steps_a * 3 / 4);
   EXPECT_GT((c - a).norm(), 1e-8 * a.norm());
   weight_factor = 1.0;
@@ -164,9 +166,9 @@ TEST(OdeSolver, VectorKernelsComputeWhatSundialsOwnDo) {
   Passive user;
   SUNContext ctx = nullptr;
   ASSERT_EQ(SUNContext_Create(nullptr, &ctx), 0);
-  Eigen::Matrix<double, 10, 1> x0 = initial_state();
-  N_Vector y = N_VNew_Serial(10, ctx);
-  std::memcpy(N_VGetArrayPointer(y), x0.data(), sizeof(double) * 10);
+  VecX x0 = initial_state();
+  N_Vector y = N_VNew_Serial(kStateSize, ctx);
+  std::memcpy(N_VGetArrayPointer(y), x0.data(), sizeof(double) * kStateSize);
   void* mem = CVodeCreate(CV_ADAMS, ctx);
   SUNNonlinearSolver nls = SUNNonlinSol_FixedPoint(y, 0, ctx);
   ASSERT_EQ(CVodeInit(mem, &sundials_rhs, 0.0, y), CV_SUCCESS);
@@ -179,7 +181,7 @@ TEST(OdeSolver, VectorKernelsComputeWhatSundialsOwnDo) {
   ASSERT_EQ(CVode(mem, 1.0, y, &t, CV_NORMAL), CV_SUCCESS);
   long sundials_steps = 0;
   CVodeGetNumSteps(mem, &sundials_steps);
-  const Eigen::Matrix<double, 10, 1> reference = Eigen::Map<const Eigen::Matrix<double, 10, 1>>(N_VGetArrayPointer(y));
+  const VecX reference = Eigen::Map<const VecX>(N_VGetArrayPointer(y));
   CVodeFree(&mem);
   SUNNonlinSolFree(nls);
   N_VDestroy(y);
@@ -187,8 +189,8 @@ TEST(OdeSolver, VectorKernelsComputeWhatSundialsOwnDo) {
 
   OdeOptions options;
   options.rtol = options.atol = kWeightRtol;
-  OdeSolver solver(10, &passive_rhs, &user, options);
-  Eigen::Matrix<double, 10, 1> x;
+  OdeSolver solver(kStateSize, &passive_rhs, &user, options);
+  VecX x;
   EXPECT_EQ(run_passive(solver, x), sundials_steps);
   // Same steps and the same result up to round-off: the fused kernels sum in another order, and
   // over this fast motion that shows as 3e-13 relative. A kernel computing anything else would
@@ -199,11 +201,11 @@ TEST(OdeSolver, VectorKernelsComputeWhatSundialsOwnDo) {
 TEST(OdeSolver, RejectsInvalidSetUp) {
   Passive user;
   EXPECT_THROW(OdeSolver(0, &passive_rhs, &user), Error);
-  EXPECT_THROW(OdeSolver(10, nullptr, &user), Error);
-  EXPECT_THROW(OdeSolver(10, &passive_rhs, &user, OdeOptions{}, 1, nullptr), Error);
+  EXPECT_THROW(OdeSolver(kStateSize, nullptr, &user), Error);
+  EXPECT_THROW(OdeSolver(kStateSize, &passive_rhs, &user, OdeOptions{}, 1, nullptr), Error);
   OdeOptions bad;
   bad.rtol = 0;
-  EXPECT_THROW(OdeSolver(10, &passive_rhs, &user, bad), Error);
+  EXPECT_THROW(OdeSolver(kStateSize, &passive_rhs, &user, bad), Error);
 }
 
 }  // namespace

@@ -21,7 +21,7 @@ using test::gait;
 using test::model;
 using test::off_orbit;
 
-const Mat4 kI = Mat4::Identity();
+const MatU kI = MatU::Identity();
 
 struct SimRun {
   std::unique_ptr<Controller> controller;
@@ -29,8 +29,8 @@ struct SimRun {
   const Trajectory& tr() const { return sim->trajectory(); }
 };
 
-SimRun simulate(std::unique_ptr<Controller> c, const SimulationOptions& opt = {}, const Vec5* q0 = nullptr,
-             const Vec5* dq0 = nullptr, const Vec4& disturbance = Vec4::Zero()) {
+SimRun simulate(std::unique_ptr<Controller> c, const SimulationOptions& opt = {}, const VecQ* q0 = nullptr,
+             const VecQ* dq0 = nullptr, const VecU& disturbance = VecU::Zero()) {
   SimRun r;
   r.controller = std::move(c);
   r.sim = std::make_unique<Simulator>(model(), *r.controller, opt);
@@ -43,6 +43,8 @@ SimRun simulate(std::unique_ptr<Controller> c, const SimulationOptions& opt = {}
 std::unique_ptr<Controller> ida(double r1 = 200.0, double r2 = 200.0) {
   return std::make_unique<IdaPbc>(model(), gait(), r1 * kI, r2 * kI);
 }
+/// IDA-PBC from the registry with its default gains (ida()'s: R1 = R2 = 200 I).
+std::unique_ptr<Controller> default_ida() { return make_controller("ida-pbc", model(), gait()); }
 std::unique_ptr<Controller> pbc(double kp = 400.0, double kd = 40.0) {
   return std::make_unique<PassivityHzd>(model(), gait(), kp * kI, kd * kI);
 }
@@ -56,14 +58,14 @@ std::vector<size_t> impact_rows(const Trajectory& tr) {
   return rows;
 }
 
-double normal_force(const Vec5& q, const Vec5& dq, const Vec4& u) {
-  Vec5 ddq;
+double normal_force(const VecQ& q, const VecQ& dq, const VecU& u) {
+  VecQ ddq;
   EXPECT_EQ(model().forward_dynamics(q, dq, u, ddq), Status::kOk);
   return model().stance_force(q, dq, ddq).y();
 }
 
 /// No body point below the ground and the stance foot pushing at samples [0, upto).
-void expect_physically_right(const Trajectory& tr, size_t upto, const Vec4& disturbance = Vec4::Zero()) {
+void expect_physically_right(const Trajectory& tr, size_t upto, const VecU& disturbance = VecU::Zero()) {
   for (size_t i = 0; i < upto; ++i) {
     const Points p = model().points(tr.q[i]);
     const double lowest = std::min({p.stance_knee.y(), p.hip.y(), p.torso_top.y(), p.swing_knee.y(), p.swing_foot.y()});
@@ -96,7 +98,7 @@ TEST(Simulator, EnergyBalanceOverEachHoldInterval) {
     for (size_t i = 0; i + 1 < tr.t.size(); ++i) {
       if (tr.step[i + 1] != tr.step[i]) continue;  // across an impact
       const double dE = model().energy(tr.q[i + 1], tr.dq[i + 1]) - model().energy(tr.q[i], tr.dq[i]);
-      const Vec4 dqa = tr.q[i + 1].head<4>() - tr.q[i].head<4>();
+      const VecU dqa = tr.q[i + 1].head<kActuated>() - tr.q[i].head<kActuated>();
       const double scale = opt.rtol * (1.0 + std::abs(dE));
       worst = std::max(worst, std::abs(dE - tr.u[i].dot(dqa)) / scale);
       worst_shifted = std::max(worst_shifted, std::abs(dE - tr.u[i + 1].dot(dqa)) / scale);
@@ -144,12 +146,13 @@ TEST(Simulator, RecordHasEveryControlInstantAndBothSidesOfImpacts) {
 TEST(Simulator, HeldTorqueIsTheControllerOutputAtTheSampleAndStaysUntilTheNext) {
   const SimRun r = simulate(ida(), SimulationOptions{}, nullptr, nullptr);
   const Trajectory& tr = r.tr();
-  IdaPbc fresh(model(), gait());
+  const auto fresh = default_ida();
   std::vector<bool> pre(tr.t.size(), false);
   for (size_t i : impact_rows(tr)) pre[i] = true;
   for (size_t i = 0; i < tr.t.size(); ++i) {
-    Vec4 u;
-    ASSERT_EQ(fresh.compute(tr.q[i], tr.dq[i], u), Status::kOk);
+    ControlOutput out;
+    ASSERT_EQ(fresh->compute(tr.q[i], tr.dq[i], out), Status::kOk);
+    const VecU& u = out.u;
     if (pre[i]) {
       EXPECT_EQ(tr.u[i], tr.u[i - 1]) << "the pre-impact sample carries the held torque";
       continue;
@@ -158,23 +161,23 @@ TEST(Simulator, HeldTorqueIsTheControllerOutputAtTheSampleAndStaysUntilTheNext) 
   }
 
   // Stopping mid-interval: the torque does not change, and the energy balance holds there too.
-  IdaPbc c(model(), gait());
+  const auto c = default_ida();
   SimulationOptions opt;
   opt.steps = 1;
-  Simulator sim(model(), c, opt);
+  Simulator sim(model(), *c, opt);
   const auto [q0, dq0] = off_orbit();
   sim.reset(q0, dq0);
   for (int k = 0; k < 40; ++k) {
     ASSERT_EQ(sim.advance_to(k * 1e-3), Outcome::kRunning);
-    const Vec4 u_k = sim.u();
+    const VecU u_k = sim.u();
     const double E_k = model().energy(sim.q(), sim.dq());
-    const Vec4 qa_k = sim.q().head<4>();
+    const VecU qa_k = sim.q().head<kActuated>();
     for (double frac : {0.3, 0.7}) {
       ASSERT_EQ(sim.advance_to((k + frac) * 1e-3), Outcome::kRunning);
       EXPECT_NEAR(sim.time(), (k + frac) * 1e-3, 1e-15);
       EXPECT_EQ(sim.u(), u_k) << "the held torque changed within the interval at t = " << sim.time();
       const double dE = model().energy(sim.q(), sim.dq()) - E_k;
-      EXPECT_NEAR(dE, u_k.dot(sim.q().head<4>() - qa_k), 1e4 * opt.rtol * (1 + std::abs(dE)));
+      EXPECT_NEAR(dE, u_k.dot(sim.q().head<kActuated>() - qa_k), 1e4 * opt.rtol * (1 + std::abs(dE)));
     }
   }
   EXPECT_EQ(sim.run(), Outcome::kCompleted);
@@ -188,8 +191,8 @@ TEST(Simulator, StoppingBetweenSamplesDoesNotChangeTheIntegration) {
   opt.steps = 2;
   const SimRun reference = simulate(ida(), opt);
   ASSERT_EQ(reference.sim->outcome(), Outcome::kCompleted) << reference.sim->reason();
-  IdaPbc c(model(), gait());
-  Simulator sim(model(), c, opt);
+  const auto c = default_ida();
+  Simulator sim(model(), *c, opt);
   const auto [q0, dq0] = off_orbit();
   sim.reset(q0, dq0);
   for (long k = 1; sim.outcome() == Outcome::kRunning; ++k) {
@@ -218,18 +221,18 @@ TEST(Simulator, StoppingBetweenSamplesDoesNotChangeTheIntegration) {
 TEST(Simulator, RecordedLyapunovIsTheValueAtTheSampleState) {
   const SimRun r = simulate(ida());
   const Trajectory& tr = r.tr();
-  IdaPbc fresh(model(), gait());
-  Vec4 u;
+  const auto fresh = default_ida();
+  ControlOutput out;
   const std::vector<size_t> rows = impact_rows(tr);
   for (size_t k = 0; k < rows.size(); ++k) {
     const size_t i = rows[k];
     const StepRecord& s = r.sim->steps()[k];
-    ASSERT_EQ(fresh.compute(tr.q[i], tr.dq[i], u), Status::kOk);
-    EXPECT_NEAR(s.lyapunov_before, fresh.lyapunov(), 1e-12 * fresh.lyapunov());
-    EXPECT_NEAR(tr.lyapunov[i], fresh.lyapunov(), 1e-9 * fresh.lyapunov()) << "pre-impact sample of step " << k;
-    ASSERT_EQ(fresh.compute(tr.q[i + 1], tr.dq[i + 1], u), Status::kOk);
-    EXPECT_NEAR(s.lyapunov_after, fresh.lyapunov(), 1e-12 * fresh.lyapunov());
-    EXPECT_NEAR(tr.lyapunov[i + 1], fresh.lyapunov(), 1e-12 * fresh.lyapunov());
+    ASSERT_EQ(fresh->compute(tr.q[i], tr.dq[i], out), Status::kOk);
+    EXPECT_NEAR(s.lyapunov_before, out.lyapunov, 1e-12 * out.lyapunov);
+    EXPECT_NEAR(tr.lyapunov[i], out.lyapunov, 1e-9 * out.lyapunov) << "pre-impact sample of step " << k;
+    ASSERT_EQ(fresh->compute(tr.q[i + 1], tr.dq[i + 1], out), Status::kOk);
+    EXPECT_NEAR(s.lyapunov_after, out.lyapunov, 1e-12 * out.lyapunov);
+    EXPECT_NEAR(tr.lyapunov[i + 1], out.lyapunov, 1e-12 * out.lyapunov);
   }
 }
 
@@ -240,11 +243,12 @@ TEST(Simulator, ContinuousControlRecordsTheTorqueActingAtEachSample) {
   const SimRun r = simulate(ida(), opt);
   ASSERT_EQ(r.sim->outcome(), Outcome::kCompleted) << r.sim->reason();
   const Trajectory& tr = r.tr();
-  IdaPbc fresh(model(), gait());
+  const auto fresh = default_ida();
   int stale = 0;
   for (size_t i = 0; i < tr.t.size(); ++i) {
-    Vec4 u;
-    ASSERT_EQ(fresh.compute(tr.q[i], tr.dq[i], u), Status::kOk);
+    ControlOutput out;
+    ASSERT_EQ(fresh->compute(tr.q[i], tr.dq[i], out), Status::kOk);
+    const VecU& u = out.u;
     if ((tr.u[i] - u).cwiseAbs().maxCoeff() > 1e-9 * std::max(1.0, u.cwiseAbs().maxCoeff())) {
       ++stale;
       ADD_FAILURE() << "recorded u at t = " << tr.t[i] << " (sample " << i << ", step " << tr.step[i]
@@ -270,8 +274,8 @@ TEST(Simulator, ImpactsAreOnTheGroundAndFollowTheImpactMap) {
     EXPECT_LE(std::abs(foot.y()), 1e-9) << "step " << k;
     EXPECT_GT(foot.x(), 0.0);
     EXPECT_NEAR(s.length, foot.x(), 1e-12);
-    const ImpactResult imp = model().impact(s.q_minus, s.dq_minus);
-    ASSERT_EQ(imp.status, Status::kOk);
+    ImpactResult imp;
+    ASSERT_EQ(model().impact(s.q_minus, s.dq_minus, imp), Status::kOk);
     EXPECT_LT((s.q_plus - imp.q_plus).cwiseAbs().maxCoeff(), 1e-14);
     EXPECT_LT((s.dq_plus - imp.dq_plus).cwiseAbs().maxCoeff(), 1e-12);
     EXPECT_GT(s.impulse.y(), 0.0);
@@ -377,30 +381,32 @@ TEST(Simulator, CarryingTheHistoryAgreesWithRestartingUnderModelErrorAndPushes) 
   // (the disturbance changes restart CVODE): the offset only sees the controller's torque jumps,
   // so the two set-ups must still integrate the same walk.
   const Model plant(gait().parameters.perturbed(0.4, 1));
-  const Vec4 push = (Vec4() << 15.0, -10.0, 5.0, 0.0).finished();
+  const VecU push = (VecU() << 15.0, -10.0, 5.0, 0.0).finished();
   auto walk = [&](bool restart, double tol) {
-    IdaPbc c(model(), gait());
     SimulationOptions opt;
     opt.steps = 3;
     opt.record = false;
     opt.restart_at_samples = restart;
     opt.rtol = opt.atol = tol;
-    auto sim = std::make_unique<Simulator>(plant, c, opt);
+    SimRun r;  // owns the controller, which the simulator only refers to
+    r.controller = default_ida();
+    r.sim = std::make_unique<Simulator>(plant, *r.controller, opt);
+    Simulator& sim = *r.sim;
     const auto [q0, dq0] = off_orbit();
-    sim->reset(q0, dq0);
-    sim->advance_to(0.7);
-    sim->set_disturbance(push);
-    sim->advance_to(0.75);
-    sim->set_disturbance(Vec4::Zero());
-    sim->run();
-    EXPECT_EQ(sim->outcome(), Outcome::kCompleted) << sim->reason();
-    return sim;
+    sim.reset(q0, dq0);
+    sim.advance_to(0.7);
+    sim.set_disturbance(push);
+    sim.advance_to(0.75);
+    sim.set_disturbance(VecU::Zero());
+    sim.run();
+    EXPECT_EQ(sim.outcome(), Outcome::kCompleted) << sim.reason();
+    return r;
   };
-  const auto reference = walk(true, 1e-12), restarted = walk(true, 1e-8), carried = walk(false, 1e-8);
-  const double e_carried = impact_difference(*carried, *reference);
+  const SimRun reference = walk(true, 1e-12), restarted = walk(true, 1e-8), carried = walk(false, 1e-8);
+  const double e_carried = impact_difference(*carried.sim, *reference.sim);
   EXPECT_LT(e_carried, 1e-6);  // measured 5.1e-8, restarted 2.0e-6
-  EXPECT_LT(e_carried, impact_difference(*restarted, *reference));
-  EXPECT_EQ(carried->solver_restarts(), 1 + 2 + 2) << "the start, the two impacts before the last, the push on and off";
+  EXPECT_LT(e_carried, impact_difference(*restarted.sim, *reference.sim));
+  EXPECT_EQ(carried.sim->solver_restarts(), 1 + 2 + 2) << "the start, the two impacts before the last, the push on and off";
 }
 
 TEST(Simulator, StopsAfterTheRequestedStepsWithCompleted) {
@@ -481,11 +487,11 @@ void expect_exponential_decay(std::unique_ptr<Controller> c, double delta, bool 
 TEST(CaseStudyI, ContinuousControlLyapunovDecaysExponentially) { expect_exponential_decay(ida(), 400.0, true); }
 
 TEST(CaseStudyI, ContinuousControlLyapunovDecaysExponentiallyGeneralGains) {
-  Mat4 R1 = Vec4(150, 200, 260, 320).asDiagonal(), R2 = Vec4(180, 200, 230, 260).asDiagonal();
+  MatU R1 = VecU(150, 200, 260, 320).asDiagonal(), R2 = VecU(180, 200, 230, 260).asDiagonal();
   R1(0, 1) = R1(1, 0) = 20.0;  // non-diagonal, still SPD
   R2(2, 3) = R2(3, 2) = -15.0;
-  const double lmin = std::min(Eigen::SelfAdjointEigenSolver<Mat4>(R1).eigenvalues().minCoeff(),
-                               Eigen::SelfAdjointEigenSolver<Mat4>(R2).eigenvalues().minCoeff());
+  const double lmin = std::min(Eigen::SelfAdjointEigenSolver<MatU>(R1).eigenvalues().minCoeff(),
+                               Eigen::SelfAdjointEigenSolver<MatU>(R2).eigenvalues().minCoeff());
   expect_exponential_decay(std::make_unique<IdaPbc>(model(), gait(), R1, R2), 2 * lmin, false);
 }
 
@@ -501,10 +507,10 @@ TEST(CaseStudyI, AllThreeControllersComplete20Steps) {
 TEST(Simulator, StopsAtArbitraryTimesDoNotChangeThePhysics) {
   // Stopping every 0.25 ms (and checking the contact and the body points there) gives a
   // physically right run with the same step periods to integration tolerance.
-  IdaPbc c(model(), gait());
+  const auto c = default_ida();
   SimulationOptions opt;
   opt.steps = 3;
-  Simulator sim(model(), c, opt);
+  Simulator sim(model(), *c, opt);
   const auto [q0, dq0] = off_orbit();
   sim.reset(q0, dq0);
   double t = 0;
@@ -523,13 +529,13 @@ TEST(Simulator, StopsAtArbitraryTimesDoNotChangeThePhysics) {
 // ------------------------------------------------------------------------------------ falls
 
 /// The outcome names a documented rule, and the last sample shows it.
-void expect_reason_in_last_sample(const SimRun& r, const Vec4& disturbance = Vec4::Zero()) {
+void expect_reason_in_last_sample(const SimRun& r, const VecU& disturbance = VecU::Zero()) {
   const Simulator& sim = *r.sim;
   const std::string& reason = sim.reason();
   ASSERT_FALSE(reason.empty());
   const Trajectory& tr = r.tr();
-  const Vec5 q = tr.q.back(), dq = tr.dq.back();
-  const Vec4 u = tr.u.back();
+  const VecQ q = tr.q.back(), dq = tr.dq.back();
+  const VecU u = tr.u.back();
   const Points p = model().points(q);
   const double t_step_start = sim.steps().empty() ? 0.0 : sim.steps().back().t_impact;
   auto has = [&](const char* s) { return reason.find(s) != std::string::npos; };
@@ -556,7 +562,8 @@ void expect_reason_in_last_sample(const SimRun& r, const Vec4& disturbance = Vec
     }
   } else if (sim.outcome() == Outcome::kInvalidImpact) {
     EXPECT_NEAR(p.swing_foot.y(), 0.0, 1e-8);
-    const ImpactResult imp = model().impact(q, dq);
+    ImpactResult imp;
+    ASSERT_EQ(model().impact(q, dq, imp), Status::kOk);
     if (has("negative normal impulse")) {
       EXPECT_LE(imp.impulse.y(), 0.0);
     } else if (has("lift off")) {
@@ -583,15 +590,15 @@ TEST(Falls, TinyGainsFallWithAReason) {
 struct Push {
   const char* what;
   double scale;  // of the initial velocity
-  Vec4 disturbance;
+  VecU disturbance;
 };
-const Push kPushes[] = {{"hip torque 200", 1.0, Vec4(200, 0, 0, 0)},
-                        {"knee torque 300", 1.0, Vec4(0, 0, 300, 0)},
-                        {"dq0 x 0.2", 0.2, Vec4::Zero()},
-                        {"dq0 x 3", 3.0, Vec4::Zero()}};
+const Push kPushes[] = {{"hip torque 200", 1.0, VecU(200, 0, 0, 0)},
+                        {"knee torque 300", 1.0, VecU(0, 0, 300, 0)},
+                        {"dq0 x 0.2", 0.2, VecU::Zero()},
+                        {"dq0 x 3", 3.0, VecU::Zero()}};
 SimRun push_run(const Push& push) {
   const auto [q0, dq0] = off_orbit();
-  const Vec5 dq = push.scale * dq0;
+  const VecQ dq = push.scale * dq0;
   return simulate(ida(), SimulationOptions{}, &q0, &dq, push.disturbance);
 }
 
@@ -617,25 +624,25 @@ TEST(Falls, NoSampleBeforeTheLastViolatesTheContact) {
 }
 
 TEST(Falls, InitialStatesAreChecked) {
-  IdaPbc c(model(), gait());
-  Simulator sim(model(), c);
+  const auto c = default_ida();
+  Simulator sim(model(), *c);
   const ManifoldPoint beyond = manifold_point(model(), gait(), gait().theta_minus + 0.05);
   ASSERT_LT(model().swing_foot(beyond.q).y(), -1e-6);
-  const Vec5 dq = off_orbit().second;
+  const VecQ dq = off_orbit().dq;
   try {
     sim.reset(beyond.q, dq);
     ADD_FAILURE() << "swing foot below the ground accepted";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("swing foot"), std::string::npos) << e.what();
   }
-  Vec5 bad = off_orbit().first;
+  VecQ bad = off_orbit().q;
   bad[0] = std::nan("");
   EXPECT_THROW(sim.reset(bad, dq), Error);
-  EXPECT_THROW(sim.reset(off_orbit().first, dq * std::numeric_limits<double>::infinity()), Error);
+  EXPECT_THROW(sim.reset(off_orbit().q, dq * std::numeric_limits<double>::infinity()), Error);
 }
 
 TEST(Simulator, BadOptionsThrowErrorNamingTheOption) {
-  IdaPbc c(model(), gait());
+  const auto c = default_ida();
   const std::pair<const char*, void (*)(SimulationOptions&)> bad[] = {
       {"control_period", [](SimulationOptions& o) { o.control_period = -1e-3; }},
       {"control_period", [](SimulationOptions& o) { o.control_period = std::nan(""); }},
@@ -650,7 +657,7 @@ TEST(Simulator, BadOptionsThrowErrorNamingTheOption) {
     SimulationOptions opt;
     edit(opt);
     try {
-      Simulator sim(model(), c, opt);
+      Simulator sim(model(), *c, opt);
       ADD_FAILURE() << name << " accepted";
     } catch (const Error& e) {
       EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();

@@ -1,11 +1,13 @@
 #pragma once
-// Helpers shared by the GoogleTest suite: seeded random states, central differences, a
-// scaled error measure, the shipped gait and the case-study start.
+// Helpers shared by the GoogleTest suite: seeded random states and SPD matrices, central
+// differences, a scaled error measure, the shipped gait, the case-study start and IDA-PBC with
+// its default gains.
 #include <algorithm>
 #include <cstdint>
 #include <random>
 #include <string>
-#include <utility>
+
+#include <Eigen/QR>
 
 #include "bipedpbc/bipedpbc.hpp"
 
@@ -17,20 +19,34 @@ class Random {
  public:
   explicit Random(std::uint32_t seed = 20240611u) : gen_(seed) {}
   double uniform(double lo, double hi) { return lo + (hi - lo) * (gen_() / 4294967296.0); }
-  Vec4 vec4(double lo, double hi) {
-    Vec4 v;
-    for (int i = 0; i < 4; ++i) v[i] = uniform(lo, hi);
+  VecU vec_u(double lo, double hi) {
+    VecU v;
+    for (int i = 0; i < kActuated; ++i) v[i] = uniform(lo, hi);
     return v;
   }
-  Vec5 vec5(double lo, double hi) {
-    Vec5 v;
-    for (int i = 0; i < 5; ++i) v[i] = uniform(lo, hi);
+  VecQ vec_q(double lo, double hi) {
+    VecQ v;
+    for (int i = 0; i < kDof; ++i) v[i] = uniform(lo, hi);
     return v;
   }
 
  private:
   std::mt19937 gen_;
 };
+
+/// A random N x N symmetric positive definite matrix Q diag(lo..hi) Q' with eigenvalues evenly
+/// spaced in [lo, hi] and Q orthogonal, from N x N uniform draws in [-1, 1) (column by column).
+template <int N>
+Eigen::Matrix<double, N, N> random_spd(Random& rng, double lo, double hi) {
+  using Mat = Eigen::Matrix<double, N, N>;
+  Mat A;
+  for (int j = 0; j < N; ++j)
+    for (int i = 0; i < N; ++i) A(i, j) = rng.uniform(-1, 1);
+  const Eigen::HouseholderQR<Mat> qr(A);
+  const Mat Q = qr.householderQ();
+  const Eigen::Matrix<double, N, 1> ev = Eigen::Matrix<double, N, 1>::LinSpaced(lo, hi);
+  return Q * ev.asDiagonal() * Q.transpose();
+}
 
 /// d f(t)/dt at t = 0 by a central difference; f returns a double or a fixed-size Eigen type.
 /// h = 1e-5 balances truncation (h^2 |f'''| ~ 1e-10) and round-off (eps |f| / h ~ 1e-11).
@@ -63,16 +79,16 @@ inline const Model& model() {
   static const Model m(gait().parameters);
   return m;
 }
-/// The documented off-orbit start of the case studies (python/bipedpbc/simulation.py).
-inline std::pair<Vec5, Vec5> off_orbit() {
-  static const std::pair<Vec5, Vec5> start = [] {
-    const ZeroDynamics zd(model(), gait());
-    const GaitSample s = zd.sample_at(gait().theta_plus);
-    Vec5 q = s.q;
-    q.head<4>() += (Vec4() << 0.02, -0.02, 0.03, 0.05).finished();
-    return std::make_pair(q, Vec5(0.9 * s.dq));
-  }();
+/// The documented off-orbit start of the case studies (setup.hpp), for the shipped gait.
+inline const State& off_orbit() {
+  static const State start = off_orbit_state(model(), gait());
   return start;
+}
+/// IDA-PBC on `m` with the registry's default gains (R1 = R2 = kDefaultRate I, the paper's), as
+/// the concrete type.
+inline IdaPbc default_ida_pbc(const Model& m = model(), const Gait& g = gait()) {
+  const Gains k = controller_gains("ida-pbc", g);
+  return IdaPbc(m, g, k.at("R1"), k.at("R2"));
 }
 
 /// Finite-difference tolerance for error(): well above the ~1e-10 accuracy of derivative().

@@ -9,6 +9,8 @@ import math
 
 import pytest
 
+import bipedpbc
+
 import fmu_capi as capi
 from fmu_capi import DISCARD, ERROR, OK, Instance, refs
 
@@ -191,7 +193,8 @@ def test_bad_steps(lib, vrs, inst):
 
 
 def test_bad_integer_and_boolean_parameters(lib, vrs, inst):
-    for name, value in [("controller", 0), ("controller", 4), ("uncertainty.distribution", 3), ("max_steps", 0),
+    past_last_law = len(bipedpbc.CONTROLLERS) + 1
+    for name, value in [("controller", 0), ("controller", past_last_law), ("uncertainty.distribution", 3), ("max_steps", 0),
                         ("max_steps", 10**6), ("uncertainty.seed", -1)]:
         expect_error(lib, inst, lambda: lib.fmi2SetInteger(inst.c, refs([vrs[name][1]]), 1, (C.c_int * 1)(value)),
                      name)

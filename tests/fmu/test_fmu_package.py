@@ -57,6 +57,13 @@ def test_model_description(model_description, vrs):
     assert {u.variable.name for u in md.outputs} == {n for n, c in causality.items() if c == "output"}
 
 
+def test_controller_enumeration_is_the_registry(model_description):
+    # Value k is the library's law k - 1 (registry order), named with '_' for '-'.
+    controller = next(t for t in model_description.typeDefinitions if t.name == "Controller")
+    items = [(item.name, int(item.value)) for item in controller.items]
+    assert items == [(name.replace("-", "_"), k + 1) for k, name in enumerate(bipedpbc.CONTROLLERS)]
+
+
 def test_fmu_path_and_write_fmu(tmp_path):
     assert fmu_path().name == FMU_NAME
     out = write_fmu(tmp_path / "new" / "dir" / "walker.fmu")

@@ -25,7 +25,8 @@ import sympy as sp
 # Parameter vector order used by every lambdified function.
 PARAM_NAMES = ("mT", "lT", "cT", "IT", "mF", "lF", "cF", "IF", "mS", "lS", "cS", "IS", "g")
 
-# RABBIT (DESIGN.md section 3): (mass, length, com, inertia) per link, gravity.
+# RABBIT's parameters, written out here rather than read from the library (docs/files.md shows
+# the same set as its example parameter file): (mass, length, com, inertia) per link, gravity.
 RABBIT = {
     "torso": (12.0, 0.625, 0.24, 1.33),
     "femur": (6.8, 0.4, 0.11, 0.47),

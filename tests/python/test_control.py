@@ -1,18 +1,20 @@
-"""Tests of the walking controllers (IDA-PBC, the passivity-based HZD controller of [6], IO
-linearization) and of the hybrid simulator.
+"""Tests of the controllers and the hybrid simulator from Python.
 
-Oracles: the closed-loop identities of the theory, checked pointwise at states of simulated
-trajectories and at seeded perturbations of the orbit. Time derivatives "along the flow" are
-taken by integrating the continuous closed loop (controller torque -> plant) a tiny time +-h,
-+-2h with one classical RK4 step and applying the 4th-order central difference; the plant in
-these checks is the independent SymPy reference (reference_model.py), not the C++ model. The
-law's own terms (eq. 18, 21, [6]'s eq. 6, the reduced dynamics) are rebuilt here from the pH form
+The C++ suite proves the closed-loop physics: tests/cpp/test_controllers.cpp (IDA-PBC's eq. 13,
+18, 21, 22, [6]'s V and reduced dynamics, IO linearization, the checks of gains and gait) and
+test_simulator.cpp (the zero-order hold, impacts, case study I, falls). Here: what the bindings
+and bipedpbc.simulate hand over (shapes, types, errors naming the argument, the C++ results
+reaching Python, the files written, determinism), and the checks that suite does not make, with
+the independent SymPy reference (reference_model.py) as the plant: the outputs and error
+variables of IDA-PBC and IO linearization, [6] with its default gains (full matrices), the
+median of the energy balance, the Lyapunov value recorded at every sample, the impulses, the
+reference controllers' default gains, theta above the walking-backward limit before a fall.
+
+Time derivatives "along the flow" are taken by integrating the continuous closed loop
+(controller torque -> reference plant) a tiny time +-h, +-2h with one classical RK4 step and
+applying the 4th-order central difference. The laws' terms are rebuilt from the pH form
 (model.ph_form), the mass matrix and the gait's h_d, with the ACTUAL theta acceleration of the
-plant under the computed torque: a law that lagged or estimated that acceleration fails them.
-
-Simulator: energy balance over each hold interval, the record layout (a sample at every control
-instant and on both sides of every impact), impacts, determinism, the files of DESIGN §6, case
-study I, and falls with their reason and evidence in the last sample.
+plant under the computed torque.
 """
 import json
 import re
@@ -21,33 +23,9 @@ import numpy as np
 import pytest
 
 import bipedpbc as bp
-import reference_model as rm
 
-DELTA = 2 * 200.0  # 2 min(lambda_min(R1), lambda_min(R2)) for the default gains R1 = R2 = 200 I
+# model, gait, ref (the SymPy reference), start (off orbit), controller(name): conftest.py
 BODY_POINTS = ("stance_knee", "hip", "torso_top", "swing_knee", "swing_foot")
-
-
-# ------------------------------------------------------------------------------------ fixtures
-
-@pytest.fixture(scope="module")
-def model():
-    return bp.Model.rabbit()
-
-
-@pytest.fixture(scope="module")
-def gait():
-    return bp.Gait.default()
-
-
-@pytest.fixture(scope="module")
-def ref():
-    return rm.Reference(bp.Parameters.rabbit())
-
-
-@pytest.fixture(scope="module")
-def start(model, gait):
-    """The documented off-orbit initial state of the case studies."""
-    return bp.off_orbit_state(model, gait)
 
 
 def spd(seed, lo, hi):
@@ -59,14 +37,6 @@ def spd(seed, lo, hi):
 
 GENERAL_R1 = spd(1, 180.0, 260.0)
 GENERAL_R2 = spd(2, 200.0, 240.0)
-
-
-def make(kind, model, gait):
-    if kind == "ida-pbc":
-        return bp.IdaPbc(model, gait)
-    if kind == "ida-pbc-general":
-        return bp.IdaPbc(model, gait, GENERAL_R1, GENERAL_R2)
-    return bp.make_controller(kind, model, gait)  # the reference controllers with their default gains
 
 
 # --------------------------------------------------------------------- flow derivative helpers
@@ -145,130 +115,28 @@ def sample_states(model, gait, controller, seed, cutoff):
 
 @pytest.fixture(scope="module")
 def ida_states(model, gait):
-    return sample_states(model, gait, bp.IdaPbc(model, gait), seed=11, cutoff=1e-6)
+    return sample_states(model, gait, bp.make_controller("ida-pbc", model, gait), seed=11, cutoff=1e-6)
 
 
 # ---------------------------------------------------------------------------------- IDA-PBC
-
-@pytest.mark.parametrize("kind", ["ida-pbc", "ida-pbc-general"])
-def test_ida_pbc_lyapunov_rate_along_the_flow(kind, model, gait, ref, ida_states):
-    """dH_d/dt along the continuous nominal closed loop = -|w1|^2_R1 - |w2|^2_R2 (eq. 13)."""
-    c = make(kind, model, gait)
-    flow = Flow(c, ref)
-
-    def H(x):
-        c.torque(x[:5], x[5:])
-        return c.lyapunov
-
-    for x in ida_states:
-        c.torque(x[:5], x[5:])
-        w1, w2, Hd, rate = np.array(c.w1), np.array(c.w2), c.lyapunov, c.lyapunov_rate
-        R1, R2 = np.array(c.R1), np.array(c.R2)
-        assert Hd == pytest.approx(0.5 * (w1 @ w1 + w2 @ w2), rel=1e-12)
-        assert rate == pytest.approx(-(w1 @ R1 @ w1) - (w2 @ R2 @ w2), rel=1e-12)
-        assert rate < 0
-        measured = flow.rate(H, x)
-        assert rel(measured, rate) <= 1e-6, f"dH_d/dt {measured:.9e} vs -|w|^2_R {rate:.9e} (H_d = {Hd:.3e})"
-
 
 def test_ida_pbc_error_variables(model, gait, ref, ida_states):
     """w1 = q~ = q_a - h_d(theta), w2 = T_aa^-1 R1 q~ + p~, p~ = p_a - T_aa^-1 dq_d, rebuilt here."""
     c = bp.IdaPbc(model, gait, GENERAL_R1, GENERAL_R2)
     for x in ida_states:
         q, dq = x[:5], x[5:]
-        c.torque(q, dq)
+        o = c.compute(q, dq)
         y, dy = outputs(ref, gait, q, dq)
         T = model.cholesky_factor(q)
         Taa = T[:4, :4]
         p = np.linalg.solve(T, dq)
         dqd = dq[:4] - dy  # h_d' dtheta
         p_tilde = p[:4] - np.linalg.solve(Taa, dqd)
-        np.testing.assert_allclose(c.w1, y, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(c.q_tilde, y, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(c.p_tilde, p_tilde, rtol=0, atol=1e-10)
-        np.testing.assert_allclose(c.w2, np.linalg.solve(Taa, GENERAL_R1 @ y) + p_tilde, rtol=0, atol=1e-9)
-        np.testing.assert_allclose(c.output, y, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(c.output_rate, dy, rtol=0, atol=1e-10)
-
-
-@pytest.mark.parametrize("kind", ["ida-pbc", "ida-pbc-general"])
-def test_ida_pbc_closed_loop_is_eq_22(kind, model, gait, ref, ida_states):
-    """dw/dt = [-R1, T_aa; -T_aa', S_aa - R2] w along the flow, pointwise (grad H_d = w)."""
-    c = make(kind, model, gait)
-    flow = Flow(c, ref)
-    R1, R2 = np.array(c.R1), np.array(c.R2)
-
-    def w(x):
-        c.torque(x[:5], x[5:])
-        return np.concatenate([c.w1, c.w2])
-
-    for x in ida_states:
-        q, dq = x[:5], x[5:]
-        w0 = w(x)
-        f = model.ph_form(q, model.momenta(q, dq))
-        Taa, Saa = np.array(f.T_aa), np.array(f.S_aa)
-        J = np.block([[-R1, Taa], [-Taa.T, Saa - R2]])
-        expected = J @ w0
-        measured = flow.rate(w, x)
-        assert rel(measured, expected) <= 1e-6, f"dw/dt {measured} vs (22) {expected}"
-
-
-def test_ida_pbc_v_c_is_eq_18_and_torque_is_T_aa_inverse_transpose_v(model, gait, ida_states):
-    c = bp.IdaPbc(model, gait)
-    for x in ida_states:
-        q, dq = x[:5], x[5:]
-        u = c.torque(q, dq)
-        p = model.momenta(q, dq)
-        f = model.ph_form(q, p)
-        T, S, gV = np.array(f.T), np.array(f.S), np.array(f.grad_V)
-        # T_au: the coupling row T[4, 0:4]; S_au: the column S[0:4, 4].
-        v_c = T[4, :4] * gV[4] - S[:4, 4] * p[4]
-        np.testing.assert_allclose(c.v_c, v_c, rtol=0, atol=1e-10 * max(1.0, np.abs(v_c).max()))
-        v = np.asarray(c.v_c) + np.asarray(c.v_t)
-        np.testing.assert_allclose(u, np.linalg.solve(T[:4, :4].T, v), rtol=0, atol=1e-9 * max(1.0, np.abs(u).max()))
-
-
-def eq_21(c, model, gait, ref, q, dq, ddq):
-    """v_t of eq. (21), rebuilt with the theta acceleration implied by ddq."""
-    R1, R2 = np.array(c.R1), np.array(c.R2)
-    p = model.momenta(q, dq)
-    f = model.ph_form(q, p)
-    T, S, gV, dT = np.array(f.T), np.array(f.S), np.array(f.grad_V), np.array(f.dT)
-    Taa, Saa = T[:4, :4], S[:4, :4]
-    Ti = np.linalg.inv(Taa)
-    th, grad, curv = ref_theta_terms(ref, q, dq)
-    hd, dhd, ddhd = gait.desired(th)
-    dth = grad @ dq
-    ddth = grad @ ddq + curv
-    qt = q[:4] - hd
-    dqd = dhd * dth
-    ddqd = ddhd * dth ** 2 + dhd * ddth
-    pd = Ti @ dqd
-    pt = p[:4] - pd
-    dTaa = np.einsum("ijk,i->jk", dT[:, :4, :4], dq[:4])
-    dTi = -Ti @ dTaa @ Ti  # d/dt T_aa^-1
-    dpd = dTi @ dqd + Ti @ ddqd
-    return (-dTi @ R1 @ qt + dpd - Saa @ pd - Taa.T @ (qt - gV[:4]) + (Saa - R2) @ Ti @ R1 @ qt
-            - Ti @ R1 @ Taa @ pt - R2 @ pt)
-
-
-@pytest.mark.parametrize("kind", ["ida-pbc", "ida-pbc-general"])
-def test_ida_pbc_implicit_theta_acceleration_solved_exactly(kind, model, gait, ref, ida_states):
-    """(21) holds with the plant's actual theta acceleration under the computed torque (no lag),
-    and the test can tell: the same law with the zero-torque theta acceleration is far off."""
-    c = make(kind, model, gait)
-    for x in ida_states:
-        q, dq = x[:5], x[5:]
-        u = c.torque(q, dq)
-        v_c, v_t = np.array(c.v_c), np.array(c.v_t)
-        ddq = ref.forward_dynamics(q, dq, u)
-        expected = eq_21(c, model, gait, ref, q, dq, ddq)
-        scale = max(1.0, np.abs(expected).max())
-        np.testing.assert_allclose(v_t, expected, rtol=0, atol=1e-8 * scale)
-        Taa = np.array(model.cholesky_factor(q))[:4, :4]
-        np.testing.assert_allclose(Taa.T @ u, v_c + expected, rtol=0, atol=1e-8 * scale)
-        lagged = eq_21(c, model, gait, ref, q, dq, ref.forward_dynamics(q, dq, np.zeros(4)))
-        assert np.abs(lagged - v_t).max() > 1e-4 * scale
+        np.testing.assert_allclose(o.q_tilde, y, rtol=0, atol=1e-12)  # = w1
+        np.testing.assert_allclose(o.p_tilde, p_tilde, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(o.w2, np.linalg.solve(Taa, GENERAL_R1 @ y) + p_tilde, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(o.y, y, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(o.dy, dy, rtol=0, atol=1e-10)
 
 
 # ----------------------------------------------------------------- [6]: passivity-based HZD
@@ -282,37 +150,36 @@ def reduced_terms(ref, q, dq):
 
 
 @pytest.fixture(scope="module")
-def pbc_states(model, gait):
-    return sample_states(model, gait, make("pbc", model, gait), seed=12, cutoff=1e-6)
+def pbc_states(model, gait, controller):
+    return sample_states(model, gait, controller("pbc"), seed=12, cutoff=1e-6)
 
 
-def test_pbc_lyapunov_and_its_rate(model, gait, ref, pbc_states):
+def test_pbc_lyapunov_and_its_rate(controller, model, gait, ref, pbc_states):
     """V = 1/2 dy' Mbar dy + 1/2 y' Kp y (recomputed from M) and dV/dt = -dy' Kd dy along the flow."""
-    c = make("pbc", model, gait)
+    c = controller("pbc")
     flow = Flow(c, ref)
     Kp, Kd = np.array(c.Kp), np.array(c.Kd)
     h = 5e-6  # the default gains make a stiffer loop (errors scale with h^4: 7e-6 at h = 2e-5)
 
     def V(x):
-        c.torque(x[:5], x[5:])
-        return c.lyapunov
+        return c.compute(x[:5], x[5:]).lyapunov
 
     for x in pbc_states:
         q, dq = x[:5], x[5:]
-        c.torque(q, dq)
+        o = c.compute(q, dq)
         y, dy = outputs(ref, gait, q, dq)
         Mbar, _ = reduced_terms(ref, q, dq)
-        assert c.lyapunov == pytest.approx(0.5 * dy @ Mbar @ dy + 0.5 * y @ Kp @ y, rel=1e-10, abs=1e-14)
+        assert o.lyapunov == pytest.approx(0.5 * dy @ Mbar @ dy + 0.5 * y @ Kp @ y, rel=1e-10, abs=1e-14)
         rate = -(dy @ Kd @ dy)
-        assert c.lyapunov_rate == pytest.approx(rate, rel=1e-9, abs=1e-14)
+        assert o.lyapunov_rate == pytest.approx(rate, rel=1e-9, abs=1e-14)
         measured = flow.rate(V, x, h)
         assert rel(measured, rate) <= 1e-6, f"dV/dt {measured:.9e} vs -dy' Kd dy {rate:.9e}"
 
 
-def test_pbc_reduced_dynamics_and_law_with_actual_theta_acceleration(model, gait, ref, pbc_states):
+def test_pbc_reduced_dynamics_and_law_with_actual_theta_acceleration(controller, model, gait, ref, pbc_states):
     """Mbar ddy + (L + Kd) dy + Kp y = 0 with L = 1/2 dMbar/dt (dMbar/dt along the flow), and
     u = Mbar hdd_d - (Kp y + (L + Kd) dy) + Nbar with hdd_d from the actual theta acceleration."""
-    c = make("pbc", model, gait)
+    c = controller("pbc")
     flow = Flow(c, ref)
     Kp, Kd = np.array(c.Kp), np.array(c.Kd)
     for x in pbc_states:
@@ -332,19 +199,63 @@ def test_pbc_reduced_dynamics_and_law_with_actual_theta_acceleration(model, gait
 
 # ----------------------------------------------------------------------- IO linearization
 
-def test_io_linearization_output_dynamics_exact(model, gait, ref):
+def test_io_linearization_output_dynamics_exact(controller, model, gait, ref):
     """ddy = -Kp y - Kd dy with ddy from the plant's accelerations under the computed torque."""
-    c = make("io-lin", model, gait)
+    c = controller("io-lin")
     Kp, Kd = np.array(c.Kp), np.array(c.Kd)
     for x in sample_states(model, gait, c, seed=13, cutoff=1e-8):
         q, dq = x[:5], x[5:]
-        u = c.torque(q, dq)
-        y, dy, ddy, _ = outputs(ref, gait, q, dq, ref.forward_dynamics(q, dq, u))
-        np.testing.assert_allclose(c.output, y, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(c.output_rate, dy, rtol=0, atol=1e-10)
-        assert c.lyapunov == pytest.approx(y @ y, rel=1e-12, abs=1e-300)
+        o = c.compute(q, dq)
+        y, dy, ddy, _ = outputs(ref, gait, q, dq, ref.forward_dynamics(q, dq, o.u))
+        np.testing.assert_allclose(o.y, y, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(o.dy, dy, rtol=0, atol=1e-10)
+        assert o.lyapunov == pytest.approx(y @ y, rel=1e-12, abs=1e-300)
         target = -Kp @ y - Kd @ dy
         np.testing.assert_allclose(ddy, target, rtol=0, atol=1e-8 * max(1.0, np.abs(target).max()))
+
+
+# --------------------------------------------------------------- what the bindings hand over
+
+@pytest.mark.parametrize("kind", bp.CONTROLLERS)
+def test_controller_results_types_and_shapes(kind, controller, model, gait, start):
+    """torque() and compute(): float64 arrays of fixed shape and plain floats; the output is
+    y = q_a - h_d(theta); the controller keeps its model and gait; lists work as arrays; the same
+    state gives the same torque bit for bit (no state kept between calls)."""
+    c = controller(kind)
+    q, dq = start
+    u = c.torque(q, dq)
+    o = c.compute(q, dq)
+    assert c.name == kind
+    np.testing.assert_array_equal(o.u, u)
+    vectors = ["u", "y", "dy", "q_tilde", "p_tilde", "w2", "v_c", "v_t"]
+    for name, value in [("torque", u)] + [(n, getattr(o, n)) for n in vectors]:
+        assert isinstance(value, np.ndarray) and value.dtype == np.float64 and value.shape == (4,), name
+    for name in ("R1", "R2") if kind == "ida-pbc" else ("Kp", "Kd"):
+        assert getattr(c, name).shape == (4, 4), name
+    assert type(o.lyapunov) is float and type(o.lyapunov_rate) is float
+    np.testing.assert_allclose(o.y, q[:4] - gait.desired(model.theta(q))[0], rtol=0, atol=1e-12)
+    assert c.model.parameters.to_json() == model.parameters.to_json() and c.gait.to_json() == gait.to_json()
+    c.torque(*bp.orbit_state(model, gait))
+    np.testing.assert_array_equal(c.torque(list(q), list(dq)), u)
+
+
+def test_bad_arguments_raise_value_error_naming_them(model, gait, start, bad_values):
+    """The bindings check every state, disturbance and gain matrix they are given, by name."""
+    q, dq = start
+    c = bp.make_controller("ida-pbc", model, gait)
+    sim = bp.Simulator(model, c)
+    calls = {"q": (5, lambda x: c.torque(x, dq)), "dq": (5, lambda x: c.torque(q, x)),
+             "q0": (5, lambda x: sim.reset(x, dq)), "dq0": (5, lambda x: sim.reset(q, x)),
+             "tau": (4, sim.set_disturbance)}
+    for name, (n, call) in calls.items():
+        for what, bad in bad_values(n).items():
+            with pytest.raises(ValueError, match=rf"^{name}\b"):
+                call(bad)
+    for bad in (np.eye(3), np.ones(4), "abc"):
+        with pytest.raises(ValueError, match=r"^R1\b"):
+            bp.IdaPbc(model, gait, bad, 200.0)
+        with pytest.raises(ValueError, match=r"^Kd\b"):
+            bp.PassivityHzd(model, gait, 200.0, bad)
 
 
 # ------------------------------------------------------------------------------------- gains
@@ -388,15 +299,6 @@ def test_non_finite_gain_raises_error_naming_it(cls, names, model, gait):
         expect_gain_error(cls, names, bad, model, gait)
 
 
-@pytest.mark.parametrize("cls,names", CONTROLLER_GAINS)
-@pytest.mark.parametrize("shift", [0.0, -0.05])
-def test_gait_with_theta_minus_not_above_theta_plus_rejected(cls, names, shift, model):
-    g = bp.Gait.default()
-    g.theta_minus = g.theta_plus + shift
-    with pytest.raises(bp.Error, match="theta"):
-        getattr(bp, cls)(model, g, GOOD, GOOD)
-
-
 def test_good_gains_accepted_as_scalar_or_matrix(model, gait):
     a = bp.IdaPbc(model, gait, 150.0, GENERAL_R2)
     np.testing.assert_array_equal(a.R1, 150.0 * np.eye(4))
@@ -422,7 +324,7 @@ def run_sim(model, controller, q0, dq0, disturbance=None, **options):
 @pytest.fixture(scope="module")
 def hold_run(model, gait, start):
     """Case study I: IDA-PBC, nominal, off-orbit start, 20 steps, default options (1 ms hold)."""
-    c = bp.IdaPbc(model, gait)
+    c = bp.make_controller("ida-pbc", model, gait)
     sim, tr = run_sim(model, c, *start)
     return sim, tr
 
@@ -436,6 +338,33 @@ def test_default_options():
     opt = bp.SimulationOptions()
     assert opt.control_period == 1e-3
     assert opt.steps == 20
+
+
+def test_simulate_returns_what_the_simulator_recorded(model, gait, start):
+    """bp.simulate hands over the C++ run unchanged: its arrays (dtypes and shapes as documented)
+    and step records are those of a Simulator with the same options; record=False keeps the
+    step records and drops the samples."""
+    r = bp.simulate(bp.make_controller("ida-pbc", model, gait), *start, steps=2)
+    sim, tr = run_sim(model, bp.make_controller("ida-pbc", model, gait), *start, steps=2)
+    n = len(tr["t"])
+    shapes = {"t": (n,), "q": (n, 5), "dq": (n, 5), "u": (n, 4), "step": (n,), "lyapunov": (n,), "hip_x": (n,)}
+    assert {k: v.shape for k, v in tr.items()} == shapes and n > 100
+    assert all(v.dtype == (np.int32 if k == "step" else np.float64) for k, v in tr.items())
+    for k in shapes:
+        np.testing.assert_array_equal(getattr(r, k), tr[k], err_msg=k)
+    assert (r.status, r.reason, r.controller) == (sim.outcome.name, sim.reason, "ida-pbc")
+    assert (r.solver_steps, r.rhs_evaluations, r.solver_restarts) == (sim.solver_steps, sim.rhs_evaluations,
+                                                                      sim.solver_restarts)
+    assert len(r.steps) == len(sim.steps) == 2
+    for rec, s in zip(r.steps, sim.steps):
+        assert (rec["index"], rec["t_start"], rec["t_impact"], rec["period"], rec["length"]) == \
+            (s.index, s.t_start, s.t_impact, s.period, s.length)
+        assert (rec["lyapunov_at_impact"], rec["lyapunov_before_impact"]) == (s.lyapunov_after, s.lyapunov_before)
+        for key, size in (("impulse", 2), ("liftoff_velocity", 2), ("q_minus", 5), ("dq_minus", 5)):
+            assert getattr(s, key).shape == (size,) and rec[key] == getattr(s, key).tolist(), key
+        assert s.q_plus.shape == s.dq_plus.shape == (5,)
+    bare = bp.simulate(bp.make_controller("ida-pbc", model, gait), *start, steps=2, record=False)
+    assert len(bare.t) == 0 and bare.steps == r.steps
 
 
 def test_energy_balance_over_each_hold_interval(hold_run, ref):
@@ -483,47 +412,19 @@ def test_held_torque_is_the_controller_output_at_each_sample(hold_run, model, ga
     """u_k is what a fresh controller computes at the sample's state (also right after each
     impact, where the controller is sampled again); lyapunov is its value there."""
     sim, tr = hold_run
-    fresh = bp.IdaPbc(model, gait)
+    fresh = bp.make_controller("ida-pbc", model, gait)
     rows = impact_rows(tr)
     pre = np.zeros(len(tr["t"]), bool)
     pre[rows] = True
     for i, (q, dq) in enumerate(zip(tr["q"], tr["dq"])):
-        u = fresh.torque(q, dq)
+        o = fresh.compute(q, dq)
+        u = o.u
         if pre[i]:
             # the pre-impact sample carries the torque still held from the last control instant
             np.testing.assert_array_equal(tr["u"][i], tr["u"][i - 1])
             continue
         np.testing.assert_allclose(tr["u"][i], u, rtol=0, atol=1e-12 * max(1.0, np.abs(u).max()))
-        assert tr["lyapunov"][i] == pytest.approx(fresh.lyapunov, rel=1e-12, abs=1e-300)
-
-
-def test_recorded_lyapunov_is_the_value_at_the_sample_state(hold_run, model, gait):
-    """The lyapunov column at both sides of each impact is the controller's value at that state
-    (the pre-impact one is the step record's lyapunov_before)."""
-    sim, tr = hold_run
-    fresh = bp.IdaPbc(model, gait)
-    for s, i in zip(sim.steps, impact_rows(tr)):
-        fresh.torque(tr["q"][i], tr["dq"][i])
-        assert s.lyapunov_before == pytest.approx(fresh.lyapunov, rel=1e-12)
-        assert tr["lyapunov"][i] == pytest.approx(fresh.lyapunov, rel=1e-9), f"pre-impact sample of step {s.index}"
-        fresh.torque(tr["q"][i + 1], tr["dq"][i + 1])
-        assert s.lyapunov_after == pytest.approx(fresh.lyapunov, rel=1e-12)
-        assert tr["lyapunov"][i + 1] == pytest.approx(fresh.lyapunov, rel=1e-12)
-
-
-def test_continuous_record_torque_is_the_controller_output(model, gait, start):
-    """Under continuous control the recorded u at every sample (both sides of each impact
-    included) is the torque acting there: the controller's output at that state."""
-    c = bp.IdaPbc(model, gait)
-    sim, tr = run_sim(model, c, *start, control_period=0.0, steps=3)
-    assert sim.outcome == bp.Outcome.completed
-    fresh = bp.IdaPbc(model, gait)
-    bad = []
-    for i, (q, dq, u) in enumerate(zip(tr["q"], tr["dq"], tr["u"])):
-        expected = fresh.torque(q, dq)
-        if np.abs(u - expected).max() > 1e-9 * max(1.0, np.abs(expected).max()):
-            bad.append((i, float(tr["t"][i]), float(np.abs(u - expected).max())))
-    assert not bad, f"stale torques at samples (index, t, |du|): {bad}"
+        assert tr["lyapunov"][i] == pytest.approx(o.lyapunov, rel=1e-12, abs=1e-300)
 
 
 def test_impacts_on_the_ground_and_impact_map(hold_run, model):
@@ -558,7 +459,7 @@ def test_impacts_on_the_ground_and_impact_map(hold_run, model):
 
 def test_bitwise_deterministic(model, gait, start, hold_run):
     sim, tr = hold_run
-    sim2, tr2 = run_sim(model, bp.IdaPbc(model, gait), *start)
+    sim2, tr2 = run_sim(model, bp.make_controller("ida-pbc", model, gait), *start)
     assert set(tr) == set(tr2)
     for key in tr:
         assert np.array_equal(tr[key], tr2[key]), key
@@ -575,7 +476,7 @@ def test_bitwise_deterministic(model, gait, start, hold_run):
 
 @pytest.mark.parametrize("steps", [1, 3])
 def test_number_of_steps_and_status(steps, model, gait, start):
-    r = bp.simulate(bp.IdaPbc(model, gait), *start, steps=steps)
+    r = bp.simulate(bp.make_controller("ida-pbc", model, gait), *start, steps=steps)
     assert r.status == "completed"
     assert str(steps) in r.reason
     assert len(r.steps) == steps
@@ -588,7 +489,7 @@ def test_number_of_steps_and_status(steps, model, gait, start):
 def test_advance_to_stops_and_continues(model, gait, start):
     """advance_to(t) stops at t mid-interval with the held torque unchanged; the outcome stays
     running until the steps are done."""
-    c = bp.IdaPbc(model, gait)
+    c = bp.make_controller("ida-pbc", model, gait)
     opt = bp.SimulationOptions()
     opt.steps = 2
     sim = bp.Simulator(model, c, opt)
@@ -606,8 +507,8 @@ def test_advance_to_stops_and_continues(model, gait, start):
 def test_restart_at_samples_integrates_the_same_walk(model, gait, start):
     # Both ways of crossing the control instants (docs/simulation.md) give the same two steps to
     # integration accuracy; the default carries CVODE's history: about one step per 1 ms interval.
-    carried = bp.simulate(bp.IdaPbc(model, gait), *start, steps=2)
-    restarted = bp.simulate(bp.IdaPbc(model, gait), *start, steps=2, restart_at_samples=True)
+    carried = bp.simulate(bp.make_controller("ida-pbc", model, gait), *start, steps=2)
+    restarted = bp.simulate(bp.make_controller("ida-pbc", model, gait), *start, steps=2, restart_at_samples=True)
     assert carried.settings["restart_at_samples"] is False and restarted.settings["restart_at_samples"] is True
     assert carried.status == restarted.status == "completed"
     assert len(carried.t) == len(restarted.t)
@@ -622,8 +523,10 @@ def test_restart_at_samples_integrates_the_same_walk(model, gait, start):
     assert carried.summary()["solver"]["restarts"] == 2
 
 
-def test_saved_files_hold_design_keys(tmp_path, model, gait, start):
-    r = bp.simulate(bp.IdaPbc(model, gait), *start, steps=2)
+def test_saved_files_hold_the_documented_keys(tmp_path, model, gait, start):
+    """SimulationResult.save writes summary.json (status, reason, controller, per-step records)
+    and trajectory.npz (the recorded arrays), as the README's example says."""
+    r = bp.simulate(bp.make_controller("ida-pbc", model, gait), *start, steps=2)
     out = r.save(tmp_path / "run")
     summary = json.loads((out / "summary.json").read_text())
     for key in ("status", "reason", "controller", "steps"):
@@ -676,7 +579,7 @@ def test_case_study_1_hold_converges_to_the_gait(hold_run, model, gait):
 
 @pytest.fixture(scope="module")
 def continuous_run(model, gait, start):
-    return bp.simulate(bp.IdaPbc(model, gait), *start, steps=20, control_period=0.0, rtol=1e-10, atol=1e-10)
+    return bp.simulate(bp.make_controller("ida-pbc", model, gait), *start, steps=20, control_period=0.0, rtol=1e-10, atol=1e-10)
 
 
 def test_case_study_1_continuous_lyapunov_at_impacts_decreasing(continuous_run):
@@ -691,37 +594,9 @@ def test_case_study_1_continuous_lyapunov_at_impacts_decreasing(continuous_run):
     assert seq[1] < 1e-12 * seq[0]
 
 
-def first_step_decay(controller, start, delta, equality):
-    """H_d(t)/H_d(0) <= exp(-delta t) (1 + 1e-6) in the first swing phase of a continuous-control
-    run, compared while H_d(0) exp(-delta t) >= 1e-6. At that relative accuracy the integration
-    error of w matters: rtol = atol = 1e-12 keeps it near 1e-8 (at 1e-10 it reaches ~1e-6 by
-    H_d ~ 1e-6). equality: also not slower than the bound (R1 = R2 = r I gives dH_d/dt = -2r H_d)."""
-    r = bp.simulate(controller, *start, steps=1, control_period=0.0, rtol=1e-12, atol=1e-12)
-    assert r.status == "completed", r.reason
-    first = r.step == 0
-    t, H = r.t[first], r.lyapunov[first]
-    bound = H[0] * np.exp(-delta * t)
-    cmp = bound >= 1e-6
-    assert cmp.sum() >= 20
-    ratio = H[cmp] / bound[cmp]
-    assert ratio.max() <= 1 + 1e-6, f"H_d above the bound by {ratio.max() - 1:.3e} at t = {t[cmp][np.argmax(ratio)]}"
-    if equality:
-        assert ratio.min() >= 1 - 1e-6, f"H_d below exp(-delta t) by {1 - ratio.min():.3e}"
-
-
-def test_case_study_1_continuous_exponential_decay_in_first_step(model, gait, start):
-    first_step_decay(bp.IdaPbc(model, gait), start, DELTA, equality=True)
-
-
-def test_continuous_exponential_decay_general_gains(model, gait, start):
-    """Non-diagonal gains: delta = 2 min(lambda_min(R1), lambda_min(R2)) still bounds the decay."""
-    delta = 2 * min(np.linalg.eigvalsh(GENERAL_R1).min(), np.linalg.eigvalsh(GENERAL_R2).min())
-    first_step_decay(bp.IdaPbc(model, gait, GENERAL_R1, GENERAL_R2), start, delta, equality=False)
-
-
 @pytest.mark.parametrize("kind", ["pbc", "io-lin"])
-def test_reference_controllers_complete_20_steps(kind, model, gait, start):
-    c = make(kind, model, gait)
+def test_reference_controllers_complete_20_steps(kind, controller, model, gait, start):
+    c = controller(kind)
     sim, tr = run_sim(model, c, *start)
     assert sim.outcome == bp.Outcome.completed, sim.reason
     assert sim.steps_completed == 20
@@ -799,16 +674,8 @@ PUSHES = [
 def push_run(push, model, gait, start):
     q0, dq0 = start
     dist = np.asarray(push.get("disturbance", np.zeros(4)), float)
-    sim, tr = run_sim(model, bp.IdaPbc(model, gait), q0, dq0 * push.get("scale", 1.0), disturbance=dist)
+    sim, tr = run_sim(model, bp.make_controller("ida-pbc", model, gait), q0, dq0 * push.get("scale", 1.0), disturbance=dist)
     return sim, tr, dist
-
-
-@pytest.mark.parametrize("push", PUSHES)
-def test_large_push_does_not_complete_and_says_why(push, model, gait, start):
-    sim, tr, dist = push_run(push, model, gait, start)
-    assert sim.outcome != bp.Outcome.completed
-    assert sim.outcome in (bp.Outcome.fell, bp.Outcome.invalid_impact, bp.Outcome.solver_failure)
-    assert_reason_shown_by_last_sample(model, gait, sim, tr, disturbance=dist)
 
 
 @pytest.mark.parametrize("push", PUSHES)
@@ -831,11 +698,11 @@ def test_initial_swing_foot_below_ground_raises(model, gait):
     q = gait.configuration(gait.theta_minus + 0.05)
     assert model.swing_foot(q)[1] < -1e-6
     _, dq = bp.orbit_state(model, gait)
-    sim = bp.Simulator(model, bp.IdaPbc(model, gait), bp.SimulationOptions())
+    sim = bp.Simulator(model, bp.make_controller("ida-pbc", model, gait), bp.SimulationOptions())
     with pytest.raises(bp.Error, match="swing foot"):
         sim.reset(q, dq)
     with pytest.raises(bp.Error, match="swing foot"):
-        bp.simulate(bp.IdaPbc(model, gait), q, dq, steps=1)
+        bp.simulate(bp.make_controller("ida-pbc", model, gait), q, dq, steps=1)
 
 
 def test_bad_simulation_options_raise(model, gait):
@@ -843,4 +710,4 @@ def test_bad_simulation_options_raise(model, gait):
         opt = bp.SimulationOptions()
         setattr(opt, name, value)
         with pytest.raises(bp.Error, match=name):
-            bp.Simulator(model, bp.IdaPbc(model, gait), opt)
+            bp.Simulator(model, bp.make_controller("ida-pbc", model, gait), opt)

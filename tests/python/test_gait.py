@@ -51,17 +51,6 @@ def bernstein(alpha, s):
     return tuple(out)
 
 
-def other_parameters():
-    """Non-RABBIT parameters with femur and tibia of different lengths: then theta(q) is not
-    linear in q3 and the curvature terms of the manifold are non-zero."""
-    p = bp.Parameters()
-    p.torso = bp.Link(10.5, 0.7, 0.31, 1.1)
-    p.femur = bp.Link(5.9, 0.43, 0.16, 0.36)
-    p.tibia = bp.Link(2.7, 0.37, 0.19, 0.13)
-    p.gravity = 9.7
-    return p
-
-
 def complex_step(ref, name, q, direction, h=1e-30):
     """d/de f(q + e direction) at e = 0 for the reference's lambdified function `name`, by
     complex step: exact to rounding (no subtraction)."""
@@ -104,22 +93,7 @@ def fd(f, x, h):
     return (np.asarray(f(x + h)) - np.asarray(f(x - h))) / (2 * h)
 
 
-# ------------------------------------------------------------------------------------ fixtures
-
-@pytest.fixture(scope="module")
-def model():
-    return bp.Model.rabbit()
-
-
-@pytest.fixture(scope="module")
-def ref():
-    return rm.Reference()
-
-
-@pytest.fixture(scope="module")
-def gait():
-    return bp.Gait.default()
-
+# ---------------------------------------------------- fixtures (model, gait, ref: conftest.py)
 
 @pytest.fixture(scope="module")
 def zd(model, gait):
@@ -192,7 +166,7 @@ def test_desired_is_bezier_with_chain_rule(gait):
 # ------------------------------------------------------------- 2. the manifold q(theta)
 
 @pytest.mark.parametrize("params", ["rabbit", "other"])
-def test_manifold_point(params, gait):
+def test_manifold_point(params, gait, other_parameters):
     p = bp.Parameters.rabbit() if params == "rabbit" else other_parameters()
     model, ref = bp.Model(p), rm.Reference(p)
     thetas = np.linspace(gait.theta_plus, gait.theta_minus, 6)
@@ -223,7 +197,7 @@ def test_manifold_point(params, gait):
     np.testing.assert_array_equal(gait.configuration(0.01), gait.configuration(0.01, bp.Model(gait.parameters)))
 
 
-def test_theta_curvature_if_bound():
+def test_theta_curvature_if_bound(other_parameters):
     """model.theta_curvature(q, v) = v' Hess(theta) v (bound in newer builds); the manifold test
     above covers it indirectly in any case."""
     model, ref = bp.Model(other_parameters()), rm.Reference(other_parameters())
@@ -472,7 +446,7 @@ def test_shipped_gait_on_fine_grid(model, ref, gait, zd):
 
 # -------------------------------------------------------------------- 7. the gait file
 
-def test_gait_file_round_trip(tmp_path, gait):
+def test_gait_file_round_trip(tmp_path, gait, other_parameters):
     path = tmp_path / "gait.json"
     gait.save(path)
     back = bp.Gait.load(path)

@@ -25,26 +25,11 @@ def assert_close(actual, expected, rtol=TOL, what=""):
     assert err <= rtol * scale, f"{what}: error {err:.3e} > {rtol:.0e} * {scale:.3g}"
 
 
-def other_parameters():
-    """A non-RABBIT set; femur and tibia differ in every field so swapped fields show up."""
-    p = bp.Parameters()
-    p.torso = bp.Link(10.5, 0.7, 0.31, 1.1)
-    p.femur = bp.Link(5.9, 0.43, 0.16, 0.36)
-    p.tibia = bp.Link(2.7, 0.37, 0.19, 0.13)
-    p.gravity = 9.7
-    return p
-
-
 @pytest.fixture(scope="module", params=["rabbit", "other"])
-def pair(request):
+def pair(request, other_parameters):
     """(C++ model, reference) for the same parameter set."""
     params = bp.Parameters.rabbit() if request.param == "rabbit" else other_parameters()
     return bp.Model(params), rm.Reference(params)
-
-
-@pytest.fixture(scope="module")
-def model():
-    return bp.Model.rabbit()
 
 
 def random_states(seed, n=8):
@@ -124,8 +109,7 @@ def test_impact_matches_reference(pair):
     rng = np.random.default_rng(3)
     states = [contact_state(ref, rng) for _ in range(4)] + random_states(4, n=4)
     for q, dq in states:
-        r, expected = model.impact(q, dq), ref.impact(q, dq)
-        assert r.status == bp.Status.ok
+        r, expected = model.impact(q, dq), ref.impact(q, dq)  # impact() raises unless the status is ok
         for field in ("q_plus", "dq_plus", "impulse", "liftoff_velocity"):
             assert_close(getattr(r, field), expected[field], what=field)
         q_plus, dq_plus = model.impact_map(q, dq)
@@ -143,7 +127,7 @@ def test_theta_conventions(model):
 
 
 def test_rabbit_defaults_match_design():
-    # DESIGN.md section 3, also the reference's RABBIT set; rotors off by default.
+    # The reference's RABBIT set, written out independently of the library; rotors off by default.
     p = bp.Parameters.rabbit()
     for link in ("torso", "femur", "tibia"):
         k = getattr(p, link)
@@ -379,15 +363,8 @@ CALLS = {
 CASES = [(name, call) for name, calls in CALLS.items() for call in calls]
 
 
-def bad_values(n):
-    nan, inf = np.ones(n), np.ones(n)
-    nan[1], inf[-1] = np.nan, -np.inf
-    return {"short": np.ones(n - 1), "long": np.ones(n + 1), "column": np.ones((n, 1)),
-            "scalar": 1.0, "text": "abc", "nan": nan, "inf": inf}
-
-
 @pytest.mark.parametrize("name, call", CASES)
-def test_bad_arguments_raise_value_error_naming_them(model, name, call):
+def test_bad_arguments_raise_value_error_naming_them(model, bad_values, name, call):
     n = 4 if name == "u" else 5
     call(model, [0.1] * n)  # a list of floats is fine
     for what, bad in bad_values(n).items():
@@ -475,7 +452,7 @@ def test_load_missing_file(tmp_path):
         bp.Parameters.load(str(tmp_path / "nowhere.json"))
 
 
-def test_save_load_round_trip(tmp_path):
+def test_save_load_round_trip(tmp_path, other_parameters):
     p = other_parameters()
     p.rotor_inertia, p.gear_ratio = 2.5e-4, 40.0
     path = tmp_path / "params.json"

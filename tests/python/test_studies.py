@@ -8,7 +8,7 @@ import pytest
 
 import bipedpbc as bp
 from bipedpbc.reproduce import reproduce
-from bipedpbc.studies import SweepSpec, judge, run_case, save_table, success_rates, sweep
+from bipedpbc.studies import SweepSpec, cluster, judge, run_case, save_table, success_rates, sweep
 
 FIELDS = [("torso", "mass"), ("femur", "mass"), ("tibia", "mass"), ("torso", "inertia"), ("femur", "inertia"),
           ("tibia", "inertia"), ("torso", "com"), ("femur", "com"), ("tibia", "com"),
@@ -71,6 +71,22 @@ def test_run_case_row_and_judge():
     assert not judge(bad, 20, gait)["success"]
 
 
+def test_run_case_with_explicit_gains_returns_its_run():
+    """Case study II's use: gains by name, and the recorded run and controller beside the row
+    (recording does not change the row)."""
+    kwargs = dict(gains={"Kp": 400.0, "Kd": 40.0}, steps=3)
+    row, result, controller = run_case("pbc", 0.1, 1, return_result=True, **kwargs)
+    assert row == run_case("pbc", 0.1, 1, **kwargs)
+    np.testing.assert_array_equal(controller.Kp, 400.0 * np.eye(4))
+    assert controller.model.parameters.torso.mass != bp.Parameters.rabbit().torso.mass  # the wrong model
+    assert (result.status, len(result.steps)) == (row["status"], row["steps"]) and len(result.t) > 100
+    assert row["lyapunov_last"] == result.steps[-1]["lyapunov_at_impact"]
+    with pytest.raises(ValueError, match="gain or gains"):
+        run_case("pbc", 0.4, 1, gain=200.0, gains={"Kp": 1.0})
+    invalid = run_case("ida-pbc", 0.7, 2025, return_result=True)  # tibia CoM pushed off the link
+    assert invalid[0]["status"] == "invalid_model" and invalid[1:] == (None, None)
+
+
 @pytest.fixture(scope="module")
 def small_sweep():
     spec = SweepSpec(controllers=("ida-pbc", "pbc"), fractions=(0.0, 0.3), draws=2, steps=20)
@@ -101,6 +117,19 @@ def test_sweep_rerun_with_the_same_seed_gives_the_same_table(small_sweep, tmp_pa
     a = save_table(rows, tmp_path / "a.csv").read_bytes()
     b = save_table(again, tmp_path / "b.csv").read_bytes()
     assert a == b
+
+
+def test_sweep_on_an_existing_scheduler_gives_the_same_table(small_sweep, tmp_path):
+    """By address, as `bipedpbc reproduce --scheduler` does; cluster() closes only its client."""
+    spec, rows = small_sweep
+    with cluster(workers=1) as running:  # stands for a scheduler started elsewhere
+        again = sweep(spec, scheduler=running.scheduler.address, progress=False)
+        with cluster(running.scheduler.address) as client:
+            pass
+        assert client.status == "closed" and running.status == "running"
+    assert running.status == "closed"
+    a = save_table(rows, tmp_path / "a.csv").read_bytes()
+    assert save_table(again, tmp_path / "b.csv").read_bytes() == a
 
 
 @pytest.fixture(scope="module")

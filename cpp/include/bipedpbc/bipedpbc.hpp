@@ -8,7 +8,7 @@
 #include "bipedpbc/ode.hpp"
 #include "bipedpbc/parameters.hpp"
 #include "bipedpbc/simulator.hpp"
-#include "bipedpbc/tuning.hpp"
+#include "bipedpbc/setup.hpp"
 #include "bipedpbc/types.hpp"
 #include "bipedpbc/version.hpp"
 #include "bipedpbc/zero_dynamics.hpp"

@@ -1,6 +1,7 @@
 #pragma once
-// Errors. Exceptions are for set-up and invalid arguments only; the real-time path
-// (control step, right-hand side) reports through Status codes and never throws.
+// Errors. Exceptions are for set-up and invalid arguments only. The real-time path (control
+// step, right-hand side, impact map) has one convention: a function returns a Status and writes
+// its results into an output argument, which is usable only when the Status is kOk.
 #include <stdexcept>
 #include <string>
 
@@ -18,6 +19,7 @@ enum class Status {
   kNotPositiveDefinite,  ///< a matrix that must be SPD was not (e.g. a corrupt mass matrix)
   kNotFinite,            ///< an input or result contained NaN or Inf
   kSolverFailure,        ///< the ODE solver returned an error flag
+  kUserLawFailed,        ///< a control law written outside the library (e.g. in Python) failed
 };
 
 const char* to_string(Status s) noexcept;

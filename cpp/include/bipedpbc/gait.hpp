@@ -9,12 +9,12 @@
 namespace bipedpbc {
 
 inline constexpr int kBezierDegree = 6;
-using BezierCoefficients = Eigen::Matrix<double, 4, kBezierDegree + 1>;  ///< alpha, columns alpha_0..alpha_6
-using FreeCoefficients = Eigen::Matrix<double, 4, kBezierDegree - 1>;    ///< alpha_2..alpha_6
+using BezierCoefficients = Eigen::Matrix<double, kActuated, kBezierDegree + 1>;  ///< alpha, columns alpha_0..alpha_6
+using FreeCoefficients = Eigen::Matrix<double, kActuated, kBezierDegree - 1>;    ///< alpha_2..alpha_6
 
 /// Value and first two derivatives with respect to s of b(s) = sum_k alpha_k C(6,k) s^k (1-s)^(6-k).
 struct BezierValue {
-  Vec4 value, d1, d2;
+  VecU value, d1, d2;
 };
 BezierValue bezier(const BezierCoefficients& alpha, double s) noexcept;
 
@@ -38,7 +38,7 @@ struct Gait {
 
   double phase(double theta) const noexcept { return (theta - theta_plus) / (theta_minus - theta_plus); }
   /// h_d(theta) and its first and second derivatives with respect to theta.
-  void desired(double theta, Vec4& hd, Vec4& dhd, Vec4& ddhd) const noexcept;
+  void desired(double theta, VecU& hd, VecU& dhd, VecU& ddhd) const noexcept;
 
   static Gait load(const std::string& path);
   static Gait from_json(const std::string& text);
@@ -49,7 +49,7 @@ struct Gait {
 /// A point of the zero-dynamics manifold {q_a = h_d(theta(q))}: the configuration with
 /// theta(q) = theta, and its first and second derivatives with respect to theta.
 struct ManifoldPoint {
-  Vec5 q, dq, ddq;
+  VecQ q, dq, ddq;
 };
 ManifoldPoint manifold_point(const Model& model, const Gait& gait, double theta) noexcept;
 

@@ -41,8 +41,6 @@ class OdeSolver {
   /// First step size after the next reset() (0: CVODE estimates it, at the cost of extra
   /// right-hand-side evaluations).
   Status set_initial_step(double h) noexcept;
-  /// The step size CVODE used last (0 before the first step).
-  double last_step() const noexcept;
   /// Replaces the weights 1 / (rtol |x_i| + atol) of the tolerances by the caller's (for a
   /// state that is an offset of the physical one).
   Status set_error_weights(OdeWeights weights) noexcept;
@@ -50,7 +48,6 @@ class OdeSolver {
   Status set_root_direction(const int* directions) noexcept;
 
   struct Result {
-    Status status = Status::kOk;
     int flag = 0;          ///< CVODE's return flag (0 success, 2 root found, < 0 failure)
     double t = 0.0;        ///< time reached
     bool root = false;     ///< stopped at a root of g
@@ -59,9 +56,9 @@ class OdeSolver {
   /// Integrates towards t_out without stepping past t_stop (>= t_out; default t_out); x receives
   /// the state at the time reached, interpolated when CVODE stepped beyond t_out. A stop time
   /// only where the right-hand side changes lets a caller ask for states in between without
-  /// cutting CVODE's steps short.
-  Result advance(double t_out, double* x, double t_stop) noexcept;
-  Result advance(double t_out, double* x) noexcept { return advance(t_out, x, t_out); }
+  /// cutting CVODE's steps short. kSolverFailure when CVODE fails (r.flag says why).
+  Status advance(double t_out, double* x, double t_stop, Result& r) noexcept;
+  Status advance(double t_out, double* x, Result& r) noexcept { return advance(t_out, x, t_out, r); }
 
   /// Cumulative counters since construction (CVODE's own restart at each reset()).
   long steps() const noexcept;

@@ -17,9 +17,13 @@ struct Link {
 
 /// How the relative errors s_i of a perturbed parameter set are drawn.
 enum class Uncertainty {
-  kSigns,    ///< s_i = +1 or -1 with equal probability: every parameter off by exactly the fraction
-  kUniform,  ///< s_i uniform in [-1, 1]
+  kSigns = 1,    ///< "signs": s_i = +1 or -1 with equal probability: every parameter off by exactly the fraction
+  kUniform = 2,  ///< "uniform": s_i uniform in [-1, 1]
 };
+/// "signs" or "uniform".
+const char* to_string(Uncertainty u) noexcept;
+/// The distribution called `name`; throws Error naming the choices.
+Uncertainty uncertainty_from_string(const std::string& name);
 
 struct Parameters {
   Link torso{12.0, 0.625, 0.24, 1.33};

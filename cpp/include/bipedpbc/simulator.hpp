@@ -52,16 +52,16 @@ struct StepRecord {
   double lyapunov_after = 0;  ///< ... right after the impact and relabelling
   Vec2 impulse = Vec2::Zero();
   Vec2 liftoff_velocity = Vec2::Zero();
-  Vec5 q_minus = Vec5::Zero(), dq_minus = Vec5::Zero();
-  Vec5 q_plus = Vec5::Zero(), dq_plus = Vec5::Zero();
+  VecQ q_minus = VecQ::Zero(), dq_minus = VecQ::Zero();
+  VecQ q_plus = VecQ::Zero(), dq_plus = VecQ::Zero();
 };
 
 /// Samples at every control instant and at both sides of every impact (q, dq in the labelling of
 /// the step they belong to).
 struct Trajectory {
   std::vector<double> t;
-  std::vector<Vec5> q, dq;
-  std::vector<Vec4> u;
+  std::vector<VecQ> q, dq;
+  std::vector<VecU> u;
   std::vector<int> step;
   std::vector<double> lyapunov;
   std::vector<double> hip_x;  ///< world x of the hip (the stance foot advances at each impact)
@@ -71,18 +71,18 @@ class Simulator {
  public:
   /// The controller is used, not owned; it must outlive the simulator. Throws Error for bad
   /// options or a gait that does not fit the plant.
-  Simulator(const Model& plant, Controller& controller, const SimulationOptions& options = {});
+  Simulator(const Model& plant, const Controller& controller, const SimulationOptions& options = {});
 
   /// Starts at (q0, dq0) at t = 0 (stance foot at world x = 0). Throws Error if the state is not
   /// finite or the swing foot starts below the ground.
-  void reset(const Vec5& q0, const Vec5& dq0);
+  void reset(const VecQ& q0, const VecQ& dq0);
   /// Integrates until time t (or until the run ends). noexcept: failures become the outcome.
   Outcome advance_to(double t) noexcept;
   /// Runs until the outcome is decided: options.steps impacts, a fall, or a failure.
   Outcome run() noexcept;
 
   /// Extra joint torques added to the controller's (disturbance input), held until changed.
-  void set_disturbance(const Vec4& tau) noexcept {
+  void set_disturbance(const VecU& tau) noexcept {
     if (tau != disturbance_) need_reset_ = true;  // the right-hand side changes: restart CVODE
     disturbance_ = tau;
   }
@@ -91,14 +91,16 @@ class Simulator {
   const std::string& reason() const noexcept { return reason_; }
   int solver_flag() const noexcept { return solver_flag_; }
   double time() const noexcept { return t_; }
-  const Vec5& q() const noexcept { return q_; }
-  const Vec5& dq() const noexcept { return dq_; }
-  const Vec4& u() const noexcept { return u_; }
+  const VecQ& q() const noexcept { return q_; }
+  const VecQ& dq() const noexcept { return dq_; }
+  const VecU& u() const noexcept { return control_.u; }
   double stance_foot_x() const noexcept { return foot_x_; }
   int steps_completed() const noexcept { return static_cast<int>(steps_.size()); }
   const std::vector<StepRecord>& steps() const noexcept { return steps_; }
   const Trajectory& trajectory() const noexcept { return traj_; }
   const Controller& controller() const noexcept { return controller_; }
+  /// The controller's output at the last control instant (torque and diagnostics).
+  const ControlOutput& control() const noexcept { return control_; }
   const SimulationOptions& options() const noexcept { return opt_; }
   long solver_steps() const noexcept { return solver_.steps(); }
   long rhs_evaluations() const noexcept { return solver_.rhs_evaluations(); }
@@ -109,34 +111,36 @@ class Simulator {
  private:
   friend struct SimulatorCallbacks;
   bool sample_control() noexcept;          // new u at the current state; false on failure
-  void record() noexcept;
+  void record() noexcept { record(control_.lyapunov); }
+  void record(double lyapunov) noexcept;  // a sample with this Lyapunov value
   void end(Outcome o, std::string reason) noexcept;
-  bool plant_rate(const Vec10& x, const Vec4& u, Vec10& dx) noexcept;  // dx = f(x, u + disturbance)
+  bool plant_rate(const VecX& x, const VecU& u, VecX& dx) noexcept;  // dx = f(x, u + disturbance)
   bool check_contact() noexcept;           // contact_admissible at the current state and torque
   bool contact_admissible(const Vec2& stance_force) noexcept;  // no pulling, friction, step length
-  bool absorb_torque_jump(const Vec4& u_before) noexcept;
+  bool absorb_torque_jump(const VecU& u_before) noexcept;
   void handle_root(const int* which) noexcept;
   void apply_impact() noexcept;
 
   Model plant_;
-  Controller& controller_;
+  const Controller& controller_;
   SimulationOptions opt_;
   OdeSolver solver_;
   double nominal_period_;
   double theta_plus_;
   double t_ = 0.0, t_next_sample_ = 0.0, t_next_output_ = 0.0, t_step_start_ = 0.0;
   long sample_index_ = 0;
-  Vec5 q_ = Vec5::Zero(), dq_ = Vec5::Zero();
-  Vec4 u_ = Vec4::Zero(), disturbance_ = Vec4::Zero();
+  VecQ q_ = VecQ::Zero(), dq_ = VecQ::Zero();
+  ControlOutput control_;  // the held torque control_.u and its diagnostics
+  VecU disturbance_ = VecU::Zero();
   double foot_x_ = 0.0;
   bool need_reset_ = true;
   // Under the hold CVODE integrates y = x - offset(t); offset(t) = c0 + c1 s + c2 s^2 + c3 s^3
   // with s = t - t0, reset to zero at every CVODE restart (simulator.cpp explains it).
   struct HoldOffset {
-    Vec10 c0 = Vec10::Zero(), c1 = Vec10::Zero(), c2 = Vec10::Zero(), c3 = Vec10::Zero();
+    VecX c0 = VecX::Zero(), c1 = VecX::Zero(), c2 = VecX::Zero(), c3 = VecX::Zero();
     double t0 = 0.0;
-    Vec10 value(double t) const noexcept { const double s = t - t0; return c0 + s * (c1 + s * (c2 + s * c3)); }
-    Vec10 rate(double t) const noexcept { const double s = t - t0; return c1 + s * (2 * c2 + (3 * s) * c3); }
+    VecX value(double t) const noexcept { const double s = t - t0; return c0 + s * (c1 + s * (c2 + s * c3)); }
+    VecX rate(double t) const noexcept { const double s = t - t0; return c1 + s * (2 * c2 + (3 * s) * c3); }
     double rounding_scale(double t) const noexcept {  // largest sum of the terms' sizes in value(t)
       const double s = std::abs(t - t0);
       return (c0.cwiseAbs() + s * (c1.cwiseAbs() + s * (c2.cwiseAbs() + s * c3.cwiseAbs()))).maxCoeff();

@@ -16,8 +16,8 @@ namespace bipedpbc {
 /// The gait's state at one theta on the periodic orbit.
 struct GaitSample {
   double theta = 0, time = 0, dtheta = 0, ddtheta = 0, zeta = 0;
-  Vec5 q, dq, ddq;   ///< configuration, velocity, acceleration (time derivatives)
-  Vec4 u;            ///< joint torques that keep the robot on the gait
+  VecQ q, dq, ddq;   ///< configuration, velocity, acceleration (time derivatives)
+  VecU u;            ///< joint torques that keep the robot on the gait
   Vec2 stance_force; ///< ground reaction on the stance foot (tangential, normal), N
   Vec2 swing_foot;   ///< swing-foot position (x, z), m
 };
@@ -35,7 +35,7 @@ struct HzdAnalysis {
   double step_length = 0;     ///< S, m
   double invariance_error = 0;  ///< |h_d'(theta+) - dq_a+/dtheta+|: 0 for a hybrid-invariant gait
   ImpactResult impact;        ///< the impact on the orbit (impulse, lift-off velocity)
-  Vec5 q_minus, dq_minus;     ///< pre-impact state on the orbit
+  VecQ q_minus, dq_minus;     ///< pre-impact state on the orbit
 };
 
 class ZeroDynamics {

@@ -1,0 +1,128 @@
+#include "bipedpbc/setup.hpp"
+
+#include <cmath>
+
+namespace bipedpbc {
+
+MatU mid_step_reduced_inertia(const Gait& gait) {
+  gait.validate();
+  const Model model(gait.parameters);
+  const VecQ q = manifold_point(model, gait, 0.5 * (gait.theta_plus + gait.theta_minus)).q;
+  const MatQ M = model.mass_matrix(q);
+  constexpr int u = kUnactuated;
+  // Element by element, in the operation order of the Python reference (tests/python), so both
+  // give the same bits.
+  MatU reduced;
+  for (int i = 0; i < kActuated; ++i)
+    for (int j = 0; j < kActuated; ++j) reduced(i, j) = M(i, j) - M(i, u) * M(u, j) / M(u, u);
+  MatU sym;
+  for (int i = 0; i < kActuated; ++i)
+    for (int j = 0; j < kActuated; ++j) sym(i, j) = 0.5 * (reduced(i, j) + reduced(j, i));
+  return sym;
+}
+
+PdGains pbc_gains(const Gait& gait, double omega) {
+  if (!std::isfinite(omega) || !(omega > 0))
+    throw Error("pbc gains: omega must be a positive number (rad/s), got " + std::to_string(omega));
+  const MatU mbar = mid_step_reduced_inertia(gait);
+  return {(omega * omega) * mbar, (2.0 * omega) * mbar};
+}
+
+// ---- the registry: one entry per law ---------------------------------------------------------
+
+namespace {
+const MatU kI = MatU::Identity();
+
+// [6]'s gains, also the PD's: Kp = omega^2 Mbar*, Kd = 2 omega Mbar*.
+Gains reduced_inertia_gains(const Gait& g, double rate) {
+  const PdGains k = pbc_gains(g, rate);
+  return Gains{{"Kp", k.Kp}, {"Kd", k.Kd}};
+}
+
+void check_rate(double rate) {
+  if (!std::isfinite(rate) || !(rate > 0))
+    throw Error("controller tuning rate must be a positive number (1/s), got " + std::to_string(rate));
+}
+
+std::vector<ControllerSpec> make_registry() {
+  std::vector<ControllerSpec> r;
+  r.push_back({"ida-pbc", "the paper's IDA-PBC tracking controller v = v_c + v_t", {"R1", "R2"},
+               "R1 = R2 = r I",
+               [](const Gait&, double rate) {
+                 check_rate(rate);
+                 return Gains{{"R1", rate * kI}, {"R2", rate * kI}};
+               },
+               [](const Model& m, const Gait& g, const Gains& k) -> std::unique_ptr<Controller> {
+                 return std::make_unique<IdaPbc>(m, g, k.at("R1"), k.at("R2"));
+               }});
+  r.push_back({"pbc", "the passivity-based HZD controller of [6]", {"Kp", "Kd"},
+               "Kp = omega^2 Mbar*, Kd = 2 omega Mbar* (Mbar*: reduced inertia at mid-step)", reduced_inertia_gains,
+               [](const Model& m, const Gait& g, const Gains& k) -> std::unique_ptr<Controller> {
+                 return std::make_unique<PassivityHzd>(m, g, k.at("Kp"), k.at("Kd"));
+               }});
+  r.push_back({"io-lin", "HZD input-output linearization with PD", {"Kp", "Kd"},
+               "Kp = omega^2 I, Kd = 2 omega I",
+               [](const Gait&, double rate) {
+                 check_rate(rate);
+                 return Gains{{"Kp", (rate * rate) * kI}, {"Kd", (2.0 * rate) * kI}};
+               },
+               [](const Model& m, const Gait& g, const Gains& k) -> std::unique_ptr<Controller> {
+                 return std::make_unique<IoLinearization>(m, g, k.at("Kp"), k.at("Kd"));
+               }});
+  r.push_back({"pd", "model-free PD on the virtual constraints (a baseline)", {"Kp", "Kd"},
+               "Kp = omega^2 Mbar*, Kd = 2 omega Mbar* (as pbc)", reduced_inertia_gains,
+               [](const Model& m, const Gait& g, const Gains& k) -> std::unique_ptr<Controller> {
+                 return std::make_unique<OutputPd>(m, g, k.at("Kp"), k.at("Kd"));
+               }});
+  return r;
+}
+}  // namespace
+
+const std::vector<ControllerSpec>& controller_registry() {
+  static const std::vector<ControllerSpec> registry = make_registry();
+  return registry;
+}
+
+const ControllerSpec& controller_spec(const std::string& name) {
+  std::string known;
+  for (const ControllerSpec& s : controller_registry()) {
+    if (s.name == name) return s;
+    known += (known.empty() ? "" : ", ") + s.name;
+  }
+  throw Error("unknown controller '" + name + "'; choose one of " + known);
+}
+
+Gains controller_gains(const std::string& name, const Gait& gait, double rate) {
+  return controller_spec(name).gains_at(gait, rate);
+}
+
+std::unique_ptr<Controller> make_controller(const std::string& name, const Model& model, const Gait& gait,
+                                            const Gains& gains) {
+  const ControllerSpec& spec = controller_spec(name);
+  Gains k = spec.gains_at(gait, kDefaultRate);
+  for (const auto& [gain, value] : gains) {
+    if (!k.count(gain)) {
+      std::string names;
+      for (const std::string& g : spec.gains) names += (names.empty() ? "" : ", ") + g;
+      throw Error("controller " + name + " has no gain '" + gain + "'; its gains are " + names);
+    }
+    k[gain] = value;
+  }
+  return spec.make(model, gait, k);
+}
+
+// ---- the start of the case studies -----------------------------------------------------------
+
+State orbit_state(const Model& model, const Gait& gait, double theta) {
+  const GaitSample s = ZeroDynamics(model, gait).sample_at(theta);
+  return {s.q, s.dq};
+}
+
+State off_orbit_state(const Model& model, const Gait& gait, const VecU& q_offset, double velocity_scale) {
+  State x = orbit_state(model, gait, gait.theta_plus);
+  x.q.head<kActuated>() += q_offset;
+  x.dq *= velocity_scale;
+  return x;
+}
+
+}  // namespace bipedpbc
