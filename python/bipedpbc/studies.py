@@ -14,11 +14,11 @@ import sys
 from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, Iterable, List, Optional, Sequence
+from typing import Callable, Dict, Iterable, List, Optional, Sequence, Union
 
 import numpy as np
 
-from ._core import Gait, Model, Parameters, SimulationOptions
+from ._core import Controller, Gait, Model, Parameters, SimulationOptions
 
 # What counts as a success (docs/uncertainty.md): all steps done, the last steps near the
 # targets, and the Lyapunov value at the impacts not growing over the last impacts.
@@ -51,12 +51,15 @@ def judge(steps: List[dict], requested: int, gait: Gait) -> Dict[str, object]:
             "lyapunov_settled": bool(settled)}
 
 
-def run_case(controller: str, fraction: float, seed: int, gain: Optional[float] = None,
+def run_case(controller: Union[str, Callable[[Model, Gait], Controller]], fraction: float, seed: int,
+             gain: Optional[float] = None,
              distribution: str = "signs", steps: int = 20,
              control_period: float = SimulationOptions().control_period,
              unilateral_contact: bool = True, gait_json: Optional[str] = None,
              gains: Optional[Dict[str, object]] = None, return_result: bool = False):
-    """One closed-loop run with the controller's model perturbed by (fraction, seed). `gain` is
+    """One closed-loop run with the controller's model perturbed by (fraction, seed). `controller`
+    is a law's name, or a factory (model, gait) -> Controller such as a bp.Controller subclass
+    written in Python (then without gain or gains). `gain` is
     the law's tuning rate (bp.REGISTRY says what it sets): for ida-pbc R1 = R2 = gain; for pbc and
     io-lin it is the pole frequency omega (Kp = omega^2 ..., Kd = 2 omega ...); `gains` instead sets them by name, as
     make_controller does. Returns one table row; with return_result=True the run is recorded and
@@ -65,9 +68,12 @@ def run_case(controller: str, fraction: float, seed: int, gain: Optional[float] 
 
     if gain is not None and gains:
         raise ValueError("run_case: give gain or gains, not both")
+    if callable(controller) and (gain is not None or gains):
+        raise ValueError("run_case: a controller factory takes no gain or gains")
     gait = Gait.from_json(gait_json) if gait_json else Gait.default()
     plant = Model(gait.parameters)
-    row: Dict[str, object] = {"controller": controller, "fraction": fraction, "seed": seed,
+    row: Dict[str, object] = {"controller": controller if isinstance(controller, str) else "", "fraction": fraction,
+                              "seed": seed,
                               "gain": gain if gain is not None else "", "distribution": distribution,
                               "unilateral_contact": unilateral_contact}
     try:
@@ -77,8 +83,12 @@ def run_case(controller: str, fraction: float, seed: int, gain: Optional[float] 
                    length_error=np.inf, lyapunov_settled=False, lyapunov_first=np.nan, lyapunov_last=np.nan)
         return (row, None, None) if return_result else row
     # The registry's tuning rate: R1 = R2 = r I for ida-pbc, the pole frequency for the others.
-    gains = controller_gains(controller, gait, float(gain)) if gain is not None else dict(gains or {})
-    c = make_controller(controller, model, gait, **gains)
+    if callable(controller):
+        c = controller(model, gait)
+        row["controller"] = c.name
+    else:
+        gains = controller_gains(controller, gait, float(gain)) if gain is not None else dict(gains or {})
+        c = make_controller(controller, model, gait, **gains)
     result = simulate(c, plant=plant, steps=steps, control_period=control_period,
                       unilateral_contact=unilateral_contact, record=return_result)
     row.update(status=result.status, reason=result.reason, steps=len(result.steps),

@@ -113,3 +113,18 @@ def test_one_python_law_shared_by_threads(setup):
     for r in results:
         np.testing.assert_array_equal(r.q, serial.q)
         np.testing.assert_array_equal(r.u, serial.u)
+
+
+def test_studies_run_a_python_law(setup):
+    from bipedpbc.studies import run_case
+
+    model, gait, law = setup
+    gains = bp.controller_gains("pd", gait)
+    make = _example().NumpyPd
+    row = run_case(lambda m, g: make(m, g, gains["Kp"], gains["Kd"]), 0.1, 3, steps=3)
+    builtin = run_case("pd", 0.1, 3, steps=3)
+    assert row["controller"] == "numpy-pd" and row["status"] == builtin["status"] == "completed"
+    assert abs(row["period_error"] - builtin["period_error"]) < 1e-9
+    with pytest.raises(ValueError, match="factory takes no gain"):
+        run_case(lambda m, g: law, 0.0, 0, gain=100.0)
+
