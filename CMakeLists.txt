@@ -38,6 +38,7 @@ add_library(bipedpbc STATIC
   cpp/src/simulator.cpp
   cpp/src/setup.cpp
   cpp/src/errors.cpp
+  cpp/src/hardware.cpp
 )
 add_library(bipedpbc::bipedpbc ALIAS bipedpbc)
 target_include_directories(bipedpbc PUBLIC

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bipedpbc/errors.hpp"
+#include "bipedpbc/random.hpp"
 
 namespace bipedpbc {
 namespace {
@@ -54,14 +55,6 @@ json write_link(const Link& l) {
   return json{{"mass", l.mass}, {"length", l.length}, {"com", l.com}, {"inertia", l.inertia}};
 }
 
-// splitmix64 (Steele, Lea, Flood 2014): tiny, portable and fully specified.
-std::uint64_t splitmix64(std::uint64_t& state) {
-  std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
-
 }  // namespace
 
 const char* to_string(Uncertainty u) noexcept {
@@ -85,9 +78,9 @@ Parameters Parameters::perturbed(double fraction, std::uint64_t seed, Uncertaint
     throw Error("uncertainty distribution must be kSigns or kUniform, got " +
                 std::to_string(static_cast<int>(distribution)));
   Parameters p = *this;
-  std::uint64_t state = seed;
+  SplitMix64 random(seed);
   auto draw = [&]() {
-    const double unit = static_cast<double>(splitmix64(state) >> 11) * 0x1.0p-53;  // [0, 1)
+    const double unit = random.uniform();
     return distribution == Uncertainty::kSigns ? (unit < 0.5 ? -1.0 : 1.0) : 2.0 * unit - 1.0;
   };
   double* fields[] = {&p.torso.mass, &p.femur.mass, &p.tibia.mass, &p.torso.inertia, &p.femur.inertia,

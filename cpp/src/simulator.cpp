@@ -1,5 +1,6 @@
 #include "bipedpbc/simulator.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -26,18 +27,24 @@ void SimulationOptions::validate() const {
   if (!(max_step_factor > 1)) bad("max_step_factor must be greater than 1");
   if (!(backward_margin > 0)) bad("backward_margin must be positive");
   if (!(friction > 0)) bad("friction must be positive");
+  actuators.validate();
+  sensing.validate();
+  if ((actuators.any() || sensing.any()) && !(control_period > 0))
+    bad("real-robot conditions (actuators, sensing) need a sampled controller: control_period > 0");
 }
 
 namespace {
 // The hold makes a CVODE step per interval anyway: beyond order 5 Adams only adds work (measured
 // in bench/RESULTS.md).
 constexpr int kMaxOrder = 5;
-// swing foot, hip, stance knee, swing knee, torso top, theta backward, stance normal force
-constexpr int kRoots = 7;
+// swing foot, hip, stance knee, swing knee, torso top, theta backward, stance normal force,
+// friction cone (mu F_n - |F_t|)
+constexpr int kRoots = 8;
 const char* const kFallRoot[kRoots] = {"", "hip below the ground", "stance knee below the ground",
                                        "swing knee below the ground", "torso below the ground",
                                        "walking backward (theta fell below theta+ - margin)",
-                                       "stance foot would need to pull on the ground"};
+                                       "stance foot would need to pull on the ground",
+                                       "stance foot would slip (|F_t|/F_n reached mu)"};
 }  // namespace
 
 // The zero-order hold and CVODE. At a control instant t_k the torque jumps, so the derivatives
@@ -58,7 +65,7 @@ struct SimulatorCallbacks {
     ControlOutput c;
     if (s->opt_.control_period == 0.0 && s->controller_.compute(q, dq, c) != Status::kOk) return -1;
     VecX f;
-    if (!s->plant_rate(x, s->opt_.control_period == 0.0 ? c.u : s->control_.u, f)) return -1;
+    if (!s->plant_rate(x, s->opt_.control_period == 0.0 ? c.u : s->torque_at(t), f)) return -1;
     Eigen::Map<VecX> out(dx);
     out = f - s->offset_.rate(t);
     return 0;
@@ -75,18 +82,20 @@ struct SimulatorCallbacks {
     g[3] = p.swing_knee.y();
     g[4] = p.torso_top.y();
     g[5] = s->plant_.theta_terms_at(tr, VecQ::Zero()).theta - (s->theta_plus_ - s->opt_.backward_margin);
-    g[6] = 1.0;  // positive: no event
-    if (s->opt_.unilateral_contact) {
-      // Normal force of the stance foot between control instants (its jumps at the instants, when
-      // the torque changes, are checked by check_contact).
+    g[6] = g[7] = 1.0;  // positive: no event
+    if (s->opt_.unilateral_contact || s->opt_.enforce_friction) {
+      // The stance foot's force between control instants (its jumps at the instants, when the
+      // torque changes, are checked by contact_admissible).
       const Eigen::Map<const VecQ> dq(x.data() + kDof);
       ControlOutput c;
       if (s->opt_.control_period == 0.0 && s->controller_.compute(q, dq, c) != Status::kOk) return -1;
-      const VecU& u = s->opt_.control_period == 0.0 ? c.u : s->control_.u;
+      const VecU u = s->opt_.control_period == 0.0 ? c.u : s->torque_at(t);
       VecQ ddq;
       Ldlt<kDof> f;
       if (s->plant_.forward_dynamics_at(tr, dq, u + s->disturbance_, ddq, f) != Status::kOk) return -1;
-      g[6] = s->plant_.stance_force_at(tr, dq, ddq).y();
+      const Vec2 force = s->plant_.stance_force_at(tr, dq, ddq);
+      if (s->opt_.unilateral_contact) g[6] = force.y();
+      if (s->opt_.enforce_friction) g[7] = s->opt_.friction * force.y() - std::abs(force.x());
     }
     return 0;
   }
@@ -108,8 +117,13 @@ Simulator::Simulator(const Model& plant, const Controller& controller, const Sim
               OdeOptions{OdeOptions::Method::kAdams, options.rtol, options.atol, 200000, 0.0, kMaxOrder}, kRoots,
               &SimulatorCallbacks::roots),
       nominal_period_(controller.gait().period > 0 ? controller.gait().period : 1.0),
-      theta_plus_(controller.gait().theta_plus) {
-  const int falling[kRoots] = {-1, -1, -1, -1, -1, -1, -1};
+      theta_plus_(controller.gait().theta_plus),
+      sensor_(options.sensing, options.control_period > 0 ? options.control_period : 1.0),
+      actuator_(options.actuators),
+      sensing_(options.sensing.any()),
+      actuating_(options.actuators.any()),
+      lag_(options.actuators.time_constant > 0) {
+  const int falling[kRoots] = {-1, -1, -1, -1, -1, -1, -1, -1};
   if (solver_.set_root_direction(falling) != Status::kOk ||
       solver_.set_error_weights(&SimulatorCallbacks::weights) != Status::kOk)
     throw Error(std::string("simulation: CVODE set-up failed: ") + solver_.last_message());
@@ -133,6 +147,7 @@ void Simulator::reset(const VecQ& q0, const VecQ& dq0) {
   reason_.clear();
   solver_flag_ = 0;
   steps_.clear();
+  stats_ = RunStats{};
   traj_ = Trajectory{};
   if (opt_.record) {
     const double horizon = opt_.steps * nominal_period_ * 1.5;
@@ -142,7 +157,7 @@ void Simulator::reset(const VecQ& q0, const VecQ& dq0) {
     traj_.step.reserve(n); traj_.lyapunov.reserve(n); traj_.hip_x.reserve(n);
   }
   need_reset_ = true;
-  if (sample_control()) record();
+  if (sample_control(Instant::kStart)) record();
 }
 
 void Simulator::end(Outcome o, std::string reason) noexcept {
@@ -150,12 +165,53 @@ void Simulator::end(Outcome o, std::string reason) noexcept {
   reason_ = std::move(reason);
 }
 
-bool Simulator::sample_control() noexcept {
-  const Status s = controller_.compute(q_, dq_, control_);
+// A control instant: the controller sees the state through the sensors, and its command reaches
+// the joints through the motors. With both ideal it sees (q, dq) and u is its command.
+bool Simulator::sample_control(Instant when) noexcept {
+  const Sensor::Reading* seen = nullptr;
+  if (sensing_) {
+    if (when == Instant::kStart) {
+      seen = &sensor_.reset(q_, dq_);
+    } else if (when == Instant::kGrid) {
+      seen = &sensor_.sample(q_, dq_);
+    } else {
+      // The estimator's velocity after the jump: the controller's own impact map of its estimate
+      // (the true one for exact velocities); kept if that map fails.
+      VecQ predicted = dq_;
+      ImpactResult imp;
+      if (opt_.sensing.velocity != VelocitySource::kExact &&
+          controller_.model().impact(sensor_.last_reading(), sensor_.velocity(), imp) ==
+              Status::kOk)
+        predicted = imp.dq_plus;
+      else if (opt_.sensing.velocity != VelocitySource::kExact)
+        predicted = Model::relabel(sensor_.velocity());
+      seen = &sensor_.impact(q_, predicted);
+      if (opt_.sensing.delay_samples > 0) {
+        // The controller learns of the impact only when its reading arrives: until then the motors
+        // keep their torques, now on the joints of the other labelling.
+        u_applied_ = actuating_ ? actuator_.torque(t_) : relabel_joints(u_applied_);
+        return true;
+      }
+    }
+  }
+  const Status s = seen ? controller_.compute(seen->q, seen->dq, control_) : controller_.compute(q_, dq_, control_);
   if (s != Status::kOk) {
     end(Outcome::kSolverFailure, std::string("controller failed: ") + to_string(s));
     return false;
   }
+  // A reading from before an impact the controller has not seen: its torques are for the old
+  // labelling, and the motors drive the joints of the new one.
+  const VecU command = seen && (sensor_.impacts() - seen->impacts) % 2 ? relabel_joints(control_.u) : control_.u;
+  if (actuating_) {
+    if (when == Instant::kStart) actuator_.reset(t_, command);
+    else actuator_.command(t_, command);
+    u_applied_ = actuator_.torque(t_);
+    stats_.saturated_samples += actuator_.saturated();
+  } else {
+    u_applied_ = command;
+  }
+  ++stats_.samples;
+  stats_.peak_torque = std::max(stats_.peak_torque, u_applied_.cwiseAbs().maxCoeff());
   return true;
 }
 
@@ -164,7 +220,7 @@ void Simulator::record(double lyapunov) noexcept {
   traj_.t.push_back(t_);
   traj_.q.push_back(q_);
   traj_.dq.push_back(dq_);
-  traj_.u.push_back(control_.u);
+  traj_.u.push_back(torque_at(t_));
   traj_.step.push_back(static_cast<int>(steps_.size()));
   traj_.lyapunov.push_back(lyapunov);
   traj_.hip_x.push_back(foot_x_ + plant_.hip(q_).x());
@@ -180,7 +236,7 @@ bool Simulator::plant_rate(const VecX& x, const VecU& u, VecX& dx) noexcept {
 bool Simulator::check_contact() noexcept {
   VecQ ddq;
   Vec2 F;
-  if (plant_.forward_dynamics(q_, dq_, control_.u + disturbance_, ddq, F) != Status::kOk) {
+  if (plant_.forward_dynamics(q_, dq_, torque_at(t_) + disturbance_, ddq, F) != Status::kOk) {
     end(Outcome::kSolverFailure, "plant mass matrix not positive definite");
     return false;
   }
@@ -188,6 +244,7 @@ bool Simulator::check_contact() noexcept {
 }
 
 bool Simulator::contact_admissible(const Vec2& F) noexcept {
+  if (F.y() > 0) stats_.peak_friction_ratio = std::max(stats_.peak_friction_ratio, std::abs(F.x()) / F.y());
   char buf[160];
   if (opt_.unilateral_contact && F.y() < 0) {
     std::snprintf(buf, sizeof buf, "stance foot would need to pull on the ground (F_n = %.3g N at t = %.4f s)", F.y(), t_);
@@ -210,7 +267,7 @@ bool Simulator::contact_admissible(const Vec2& F) noexcept {
 
 bool Simulator::absorb_torque_jump(const VecU& u_before) noexcept {
   Model::TorqueStep j;
-  const Status status = plant_.torque_step(q_, dq_, u_before + disturbance_, control_.u + disturbance_, j);
+  const Status status = plant_.torque_step(q_, dq_, u_before + disturbance_, u_applied_ + disturbance_, j);
   if (status != Status::kOk) {
     end(Outcome::kSolverFailure, std::string("plant dynamics at the torque step: ") + to_string(status));
     return false;
@@ -260,7 +317,10 @@ void Simulator::apply_impact() noexcept {
   if (ok_before) rec.lyapunov_before = now.lyapunov;
   // Continuous control: the torque acting now. Under the hold the record keeps the held torque;
   // the Lyapunov value recorded is the one at the pre-impact state.
-  if (ok_before && opt_.control_period == 0.0) control_ = now;
+  if (ok_before && opt_.control_period == 0.0) {
+    control_ = now;
+    u_applied_ = now.u;
+  }
   record(ok_before ? now.lyapunov : control_.lyapunov);  // pre-impact side (the held torque under a hold)
   rec.index = steps_completed();
   rec.t_start = t_step_start_;
@@ -302,8 +362,13 @@ void Simulator::apply_impact() noexcept {
   rec.dq_plus = dq_;
   t_step_start_ = t_;
   need_reset_ = true;  // the state jumped
-  if (!sample_control()) return;
+  if (actuating_) actuator_.impact();  // the motors stay on their joints: relabel their state
+  if (!sample_control(Instant::kImpact)) return;
   rec.lyapunov_after = control_.lyapunov;
+  if (sensing_ && opt_.sensing.delay_samples > 0) {  // not sampled: the value at the true state
+    ControlOutput after;
+    if (controller_.compute(q_, dq_, after) == Status::kOk) rec.lyapunov_after = after.lyapunov;
+  }
   steps_.push_back(rec);
   record();  // post-impact side
   if (steps_completed() >= opt_.steps) {
@@ -358,10 +423,10 @@ Outcome Simulator::advance_to(double t_target) noexcept {
     ++sample_index_;
     if (zoh) {
       t_next_sample_ = static_cast<double>(sample_index_ + 1) * opt_.control_period;
-      const VecU u_before = control_.u;
-      if (!sample_control()) break;
+      const VecU u_before = u_applied_;
+      if (!sample_control(Instant::kGrid)) break;
       record();
-      if (opt_.restart_at_samples) {
+      if (opt_.restart_at_samples || lag_) {
         if (!check_contact()) break;  // now, not at the next call
         need_reset_ = true;
       } else if (!absorb_torque_jump(u_before)) {
@@ -370,7 +435,10 @@ Outcome Simulator::advance_to(double t_target) noexcept {
     } else {
       t_next_output_ = static_cast<double>(sample_index_ + 1) * opt_.output_period;
       ControlOutput c;
-      if (controller_.compute(q_, dq_, c) == Status::kOk) control_ = c;
+      if (controller_.compute(q_, dq_, c) == Status::kOk) {
+        control_ = c;
+        u_applied_ = c.u;
+      }
       record();
     }
   }

@@ -221,6 +221,71 @@ void bind_control(py::module_& m) {
       .value("invalid_impact", Outcome::kInvalidImpact, "an impact with a singular map, a negative impulse or no lift-off")
       .value("solver_failure", Outcome::kSolverFailure, "CVODE, the plant dynamics or the controller failed");
 
+  // ---- real-robot conditions (hardware.hpp) ----
+  py::enum_<VelocitySource>(m, "VelocitySource", "The joint velocity the controller is given.")
+      .value("exact", VelocitySource::kExact, "the true dq")
+      .value("difference", VelocitySource::kDifference, "backward difference of the readings")
+      .value("filtered", VelocitySource::kFiltered, "that difference through a first-order low-pass");
+
+  py::class_<ActuatorOptions>(m, "ActuatorOptions", "The motors: torque limit, rate limit, first-order lag (0 = off).")
+      .def(py::init<>(), "All off: ideal motors.")
+      .def_readwrite("torque_limit", &ActuatorOptions::torque_limit, "N m on every joint (RABBIT: 150); 0 = none")
+      .def_readwrite("rate_limit", &ActuatorOptions::rate_limit, "N m/s on every joint; 0 = none")
+      .def_readwrite("time_constant", &ActuatorOptions::time_constant, "s, first-order motor lag; 0 = none")
+      .def("validate", &ActuatorOptions::validate, "Raise bipedpbc.Error naming the bad option.");
+
+  py::class_<SensingOptions>(m, "SensingOptions", "The sensors: encoders, noise, delay, velocity estimate (0 = off).")
+      .def(py::init<>(), "All off: exact q and dq, no delay.")
+      .def_readwrite("encoder_resolution", &SensingOptions::encoder_resolution,
+                     "rad per count on every angle; 0 = exact (14 bits: 2 pi / 16384)")
+      .def_readwrite("noise_std", &SensingOptions::noise_std, "rad, Gaussian noise on every angle; 0 = none")
+      .def_readwrite("noise_seed", &SensingOptions::noise_seed, "seed of the noise draws")
+      .def_readwrite("delay_samples", &SensingOptions::delay_samples,
+                     "the controller sees the readings of this many control instants ago (0 to 16)")
+      .def_property("velocity", [](const SensingOptions& o) { return std::string(to_string(o.velocity)); },
+                    [](SensingOptions& o, const std::string& v) { o.velocity = velocity_source_from_string(v); },
+                    "'exact', 'difference' or 'filtered'")
+      .def_readwrite("velocity_cutoff", &SensingOptions::velocity_cutoff,
+                     "rad/s, corner of the filtered difference (default 2 pi 100 Hz)")
+      .def("validate", &SensingOptions::validate, "Raise bipedpbc.Error naming the bad option.");
+
+  py::class_<Sensor::Reading>(m, "SensorReading", "What reaches the controller: q, dq and the labelling they were read in.")
+      .def_readonly("q", &Sensor::Reading::q, "configuration (5,), rad")
+      .def_readonly("dq", &Sensor::Reading::dq, "velocity (5,), rad/s")
+      .def_readonly("impacts", &Sensor::Reading::impacts, "impacts before it was read");
+
+  py::class_<Sensor>(m, "Sensor", "The controller's view of the robot at the control instants (hardware.hpp).")
+      .def(py::init<const SensingOptions&, double>(), "options"_a, "period"_a, "Sensors sampled every `period` s.")
+      .def("reset", [](Sensor& s, py::handle q0, py::handle dq0) { return s.reset(vec_q(q0, "q0"), vec_q(dq0, "dq0")); },
+           "q0"_a, "dq0"_a, "Starts at (q0, dq0); returns what the controller sees (a Reading).")
+      .def("sample", [](Sensor& s, py::handle q, py::handle dq) { return s.sample(vec_q(q, "q"), vec_q(dq, "dq")); },
+           "q"_a, "dq"_a, "A control instant one period after the last: what reaches the controller.")
+      .def("impact", [](Sensor& s, py::handle q, py::handle dq) { return s.impact(vec_q(q, "q"), vec_q(dq, "dq_predicted")); },
+           "q"_a, "dq_predicted"_a,
+           "At an impact, with the relabelled true q and the predicted post-impact velocity estimate.")
+      .def_property_readonly("last_reading", &Sensor::last_reading, "the estimator's last reading (5,), rad")
+      .def_property_readonly("velocity", &Sensor::velocity, "the estimator's velocity (5,), rad/s")
+      .def_property_readonly("impacts", &Sensor::impacts, "impacts so far")
+      .def_property_readonly("options", &Sensor::options);
+
+  py::class_<Actuator>(m, "Actuator", "The motors between the controller's command and the joints (hardware.hpp).")
+      .def(py::init<const ActuatorOptions&>(), "options"_a)
+      .def("reset", [](Actuator& a, double t, py::handle u) { a.reset(t, py_convert::vec_u(u, "u")); }, "t"_a, "u"_a,
+           "Starts at time t with the motors delivering the command u (saturated).")
+      .def("command", [](Actuator& a, double t, py::handle u) { a.command(t, py_convert::vec_u(u, "u")); }, "t"_a,
+           "u"_a, "A new command at the control instant t.")
+      .def("torque", &Actuator::torque, "t"_a, "The joint torques (4,) at time t, N m.")
+      .def_property_readonly("saturated", &Actuator::saturated, "some joint's target is at the torque limit")
+      .def("impact", &Actuator::impact, "Relabels the motors' state after an impact.")
+      .def_property_readonly("options", &Actuator::options);
+
+  py::class_<RunStats>(m, "RunStats", "What a run asked of the robot, over its control instants.")
+      .def_readonly("peak_torque", &RunStats::peak_torque, "max |u_i| applied, N m")
+      .def_readonly("peak_friction_ratio", &RunStats::peak_friction_ratio, "max |F_t|/F_n of the stance foot")
+      .def_readonly("samples", &RunStats::samples, "control instants")
+      .def_readonly("saturated_samples", &RunStats::saturated_samples, "instants with a joint at the torque limit")
+      .def_property_readonly("saturated_fraction", &RunStats::saturated_fraction, "saturated_samples / samples");
+
   py::class_<SimulationOptions>(m, "SimulationOptions", "Settings of a Simulator run: control hold, tolerances, fall checks.")
       .def(py::init<>(), "The defaults (1 ms hold, 20 steps, rtol = atol = 1e-8).")
       .def_readwrite("control_period", &SimulationOptions::control_period,
@@ -243,6 +308,8 @@ void bind_control(py::module_& m) {
       .def_readwrite("restart_at_samples", &SimulationOptions::restart_at_samples,
                      "True: restart CVODE at every control instant; False (default): keep its history "
                      "and absorb the torque jump in a state offset (docs/simulation.md).")
+      .def_readwrite("actuators", &SimulationOptions::actuators, "the motors (ActuatorOptions; all off by default)")
+      .def_readwrite("sensing", &SimulationOptions::sensing, "the sensors (SensingOptions; all off by default)")
       .def("validate", &SimulationOptions::validate, "Raise bipedpbc.Error naming the bad option.");
 
   py::class_<StepRecord>(m, "StepRecord", "One completed step of a simulation: its timing, length and impact.")
@@ -297,6 +364,7 @@ void bind_control(py::module_& m) {
       .def_property_readonly("dq", &Simulator::dq, "velocity now (5,), rad/s")
       .def_property_readonly("u", &Simulator::u, "the torque held now")
       .def_property_readonly("control", &Simulator::control, "the controller's output at the last control instant")
+      .def_property_readonly("stats", &Simulator::stats, "peak torque and friction, saturation (RunStats)")
       .def_property_readonly("stance_foot_x", &Simulator::stance_foot_x, "world x of the stance foot, m")
       .def_property_readonly("steps_completed", &Simulator::steps_completed, "number of impacts so far")
       .def_property_readonly("steps", &Simulator::steps, "a StepRecord for every completed step")

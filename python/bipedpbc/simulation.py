@@ -21,6 +21,7 @@ from ._core import (CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, DEFAULT_RATE
 REGISTRY: List[dict] = _core.controller_registry()
 CONTROLLERS = tuple(spec["name"] for spec in REGISTRY)
 _DEFAULTS = SimulationOptions()
+_ACT, _SENSE = _DEFAULTS.actuators, _DEFAULTS.sensing
 
 __all__ = ["CASE_STUDY_Q_OFFSET", "CASE_STUDY_VELOCITY_SCALE", "CONTROLLERS", "DEFAULT_RATE", "PBC_OMEGA", "REGISTRY",
            "SimulationResult", "controller_gains", "make_controller", "off_orbit_state", "orbit_state", "pbc_gains",
@@ -51,6 +52,9 @@ class SimulationResult:
     rhs_evaluations: int = 0
     solver_restarts: int = 0
     wall_time: float = 0.0
+    peak_torque: float = 0.0          # max |u_i| applied over the control instants, N m
+    peak_friction_ratio: float = 0.0  # max |F_t| / F_n of the stance foot at the instants
+    saturated_fraction: float = 0.0   # share of the instants with some joint at the torque limit
     settings: dict = field(default_factory=dict)
 
     def summary(self) -> dict:
@@ -58,6 +62,8 @@ class SimulationResult:
         return {
             "status": self.status, "reason": self.reason, "controller": self.controller,
             "steps_completed": len(self.steps),
+            "peak_torque": self.peak_torque, "peak_friction_ratio": self.peak_friction_ratio,
+            "saturated_fraction": self.saturated_fraction,
             "steps": [{k: s[k] for k in ("index", "period", "length", "lyapunov_at_impact", "lyapunov_before_impact",
                                         "t_impact", "impulse", "liftoff_velocity")} for s in self.steps],
             "solver": {"flag": self.solver_flag, "steps": self.solver_steps, "rhs_evaluations": self.rhs_evaluations,
@@ -80,7 +86,12 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
              rtol: float = _DEFAULTS.rtol, atol: float = _DEFAULTS.atol,
              enforce_friction: bool = _DEFAULTS.enforce_friction, friction: float = _DEFAULTS.friction,
              unilateral_contact: bool = _DEFAULTS.unilateral_contact, record: bool = _DEFAULTS.record,
-             restart_at_samples: bool = _DEFAULTS.restart_at_samples) -> SimulationResult:
+             restart_at_samples: bool = _DEFAULTS.restart_at_samples,
+             torque_limit: float = _ACT.torque_limit, rate_limit: float = _ACT.rate_limit,
+             motor_time_constant: float = _ACT.time_constant, mu: Optional[float] = None,
+             encoder_resolution: float = _SENSE.encoder_resolution, noise_std: float = _SENSE.noise_std,
+             noise_seed: int = _SENSE.noise_seed, delay_samples: int = _SENSE.delay_samples,
+             velocity: str = _SENSE.velocity, velocity_cutoff: float = _SENSE.velocity_cutoff) -> SimulationResult:
     """Simulates the closed loop for `steps` steps. The plant defaults to the gait's own robot
     (nominal); the controller keeps its own model. (q0, dq0) default to the off-orbit initial
     condition of the case studies. control_period = 0 means continuous control. With
@@ -88,7 +99,13 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
     (the paper's simulations do not check it). restart_at_samples=True restarts CVODE at every
     control instant instead of carrying its history across (slower; docs/simulation.md). A
     controller written in Python (a bp.Controller subclass) runs the same way; an exception in
-    its torque() ends the run and is raised here."""
+    its torque() ends the run and is raised here.
+
+    Real-robot conditions (docs/hardware.md; all off by default, 0 = off): the motors'
+    torque_limit (N m), rate_limit (N m/s) and motor_time_constant (s); mu enforces the friction
+    cone with that coefficient (as enforce_friction=True, friction=mu); the sensors'
+    encoder_resolution (rad), noise_std (rad, seeded by noise_seed), delay_samples and the
+    velocity the controller sees ("exact", "difference" or "filtered" at velocity_cutoff rad/s)."""
     gait = controller.gait
     plant = plant or Model(gait.parameters)
     if q0 is None or dq0 is None:
@@ -100,6 +117,12 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
     opt.enforce_friction, opt.friction, opt.record = enforce_friction, friction, record
     opt.unilateral_contact = unilateral_contact
     opt.restart_at_samples = restart_at_samples
+    if mu is not None:
+        opt.enforce_friction, opt.friction = True, mu
+    act, sense = opt.actuators, opt.sensing
+    act.torque_limit, act.rate_limit, act.time_constant = torque_limit, rate_limit, motor_time_constant
+    sense.encoder_resolution, sense.noise_std, sense.noise_seed = encoder_resolution, noise_std, noise_seed
+    sense.delay_samples, sense.velocity, sense.velocity_cutoff = delay_samples, velocity, velocity_cutoff
     sim = Simulator(plant, controller, opt)
     sim.reset(q0, dq0)
     started = time.perf_counter()
@@ -117,7 +140,12 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
         t=tr["t"], q=tr["q"], dq=tr["dq"], u=tr["u"], step=tr["step"], lyapunov=tr["lyapunov"], hip_x=tr["hip_x"],
         steps=records, solver_flag=sim.solver_flag, solver_steps=sim.solver_steps,
         rhs_evaluations=sim.rhs_evaluations, solver_restarts=sim.solver_restarts, wall_time=wall,
+        peak_torque=sim.stats.peak_torque, peak_friction_ratio=sim.stats.peak_friction_ratio,
+        saturated_fraction=sim.stats.saturated_fraction,
         settings={"steps": steps, "control_period": control_period, "rtol": rtol, "atol": atol,
-                  "enforce_friction": enforce_friction, "friction": friction, "unilateral_contact": unilateral_contact,
-                  "restart_at_samples": restart_at_samples,
+                  "enforce_friction": opt.enforce_friction, "friction": opt.friction,
+                  "unilateral_contact": unilateral_contact, "restart_at_samples": restart_at_samples,
+                  "torque_limit": torque_limit, "rate_limit": rate_limit, "motor_time_constant": motor_time_constant,
+                  "encoder_resolution": encoder_resolution, "noise_std": noise_std, "noise_seed": noise_seed,
+                  "delay_samples": delay_samples, "velocity": velocity, "velocity_cutoff": velocity_cutoff,
                   "q0": np.asarray(q0, float).tolist(), "dq0": np.asarray(dq0, float).tolist()})

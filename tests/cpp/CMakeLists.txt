@@ -13,6 +13,7 @@ add_executable(bipedpbc_tests
   test_controllers.cpp
   test_simulator.cpp
   test_setup.cpp
+  test_hardware.cpp
 )
 # SUNDIALS directly too: test_ode compares the wrapper with a plain CVODE set-up.
 target_link_libraries(bipedpbc_tests PRIVATE bipedpbc::bipedpbc GTest::gtest_main SUNDIALS::cvode_shared

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "bipedpbc/controllers.hpp"
+#include "bipedpbc/hardware.hpp"
 #include "bipedpbc/ode.hpp"
 
 namespace bipedpbc {
@@ -37,7 +38,23 @@ struct SimulationOptions {
   /// step per 1 ms interval, see docs/simulation.md); true: CVodeReInit at every instant
   /// (order-1 restart, about six steps per interval, less accurate).
   bool restart_at_samples = false;
+  /// Real-robot conditions (hardware.hpp; all off by default). They need a sampled controller
+  /// (control_period > 0). A motor lag makes the torque vary between instants: CVODE then
+  /// restarts at every instant, as with restart_at_samples.
+  ActuatorOptions actuators;
+  SensingOptions sensing;
   void validate() const;         ///< throws Error naming the bad option
+};
+
+/// What a run asked of the robot, over every control instant (and the contact checks there).
+struct RunStats {
+  double peak_torque = 0.0;          ///< max |u_i| applied, N m
+  double peak_friction_ratio = 0.0;  ///< max |F_t| / F_n of the stance foot at the instants
+  long samples = 0;                  ///< control instants
+  long saturated_samples = 0;        ///< instants with some joint at the torque limit
+  double saturated_fraction() const noexcept {
+    return samples > 0 ? static_cast<double>(saturated_samples) / static_cast<double>(samples) : 0.0;
+  }
 };
 
 enum class Outcome { kRunning, kCompleted, kFell, kInvalidImpact, kSolverFailure };
@@ -93,13 +110,17 @@ class Simulator {
   double time() const noexcept { return t_; }
   const VecQ& q() const noexcept { return q_; }
   const VecQ& dq() const noexcept { return dq_; }
-  const VecU& u() const noexcept { return control_.u; }
+  /// The torque applied at the last control instant (after the actuators: saturated, rate-limited).
+  const VecU& u() const noexcept { return u_applied_; }
+  /// Peaks and saturation over the run so far.
+  const RunStats& stats() const noexcept { return stats_; }
   double stance_foot_x() const noexcept { return foot_x_; }
   int steps_completed() const noexcept { return static_cast<int>(steps_.size()); }
   const std::vector<StepRecord>& steps() const noexcept { return steps_; }
   const Trajectory& trajectory() const noexcept { return traj_; }
   const Controller& controller() const noexcept { return controller_; }
-  /// The controller's output at the last control instant (torque and diagnostics).
+  /// The controller's output at the last control instant (its command and diagnostics, at the
+  /// state its sensors showed it).
   const ControlOutput& control() const noexcept { return control_; }
   const SimulationOptions& options() const noexcept { return opt_; }
   long solver_steps() const noexcept { return solver_.steps(); }
@@ -110,7 +131,9 @@ class Simulator {
 
  private:
   friend struct SimulatorCallbacks;
-  bool sample_control() noexcept;          // new u at the current state; false on failure
+  enum class Instant { kStart, kGrid, kImpact };
+  bool sample_control(Instant when) noexcept;  // the controller through sensors and motors; false on failure
+  VecU torque_at(double t) const noexcept { return lag_ ? actuator_.torque(t) : u_applied_; }
   void record() noexcept { record(control_.lyapunov); }
   void record(double lyapunov) noexcept;  // a sample with this Lyapunov value
   void end(Outcome o, std::string reason) noexcept;
@@ -130,8 +153,12 @@ class Simulator {
   double t_ = 0.0, t_next_sample_ = 0.0, t_next_output_ = 0.0, t_step_start_ = 0.0;
   long sample_index_ = 0;
   VecQ q_ = VecQ::Zero(), dq_ = VecQ::Zero();
-  ControlOutput control_;  // the held torque control_.u and its diagnostics
-  VecU disturbance_ = VecU::Zero();
+  ControlOutput control_;  // the controller's last command and its diagnostics
+  VecU u_applied_ = VecU::Zero(), disturbance_ = VecU::Zero();
+  Sensor sensor_;
+  Actuator actuator_;
+  bool sensing_, actuating_, lag_;  // which real-robot conditions are on
+  RunStats stats_;
   double foot_x_ = 0.0;
   bool need_reset_ = true;
   // Under the hold CVODE integrates y = x - offset(t); offset(t) = c0 + c1 s + c2 s^2 + c3 s^3
