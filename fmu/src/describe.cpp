@@ -109,7 +109,7 @@ int main(int argc, char** argv) {
     << "    <Unit name=\"N.m\"><BaseUnit kg=\"1\" m=\"2\" s=\"-2\"/></Unit>\n"
     << "  </UnitDefinitions>\n"
     << "  <TypeDefinitions>\n";
-  const char* types[] = {"Controller", "Distribution", "Outcome"};
+  const char* types[] = {"Controller", "Distribution", "Velocity", "Outcome"};
   for (const char* t : types) {
     o << "    <SimpleType name=\"" << t << "\">\n      <Enumeration>\n";
     if (std::string(t) == "Controller") {

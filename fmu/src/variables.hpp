@@ -24,10 +24,16 @@ enum RealRef : unsigned {
   kDq = kQ + 5,                         // 5
   kU = kDq + 5,                         // 4
   kTheta = kU + 4, kLyapunov, kLastPeriod, kLastLength, kHipX, kHipZ,
+  // real-robot conditions (parameters) and what the run asked of the robot (outputs)
+  kTorqueLimit, kRateLimit, kMotorTimeConstant, kMu, kEncoderResolution, kNoiseStd, kVelocityCutoff,
+  kPeakTorque, kPeakFriction, kSaturatedFraction,
   kRealCount
 };
 // Integer and Enumeration:
-enum IntegerRef : unsigned { kController, kSeed, kDistribution, kMaxSteps, kStepCount, kOutcome, kIntegerCount };
+enum IntegerRef : unsigned {
+  kController, kSeed, kDistribution, kMaxSteps, kStepCount, kOutcome, kNoiseSeed, kDelaySamples, kVelocity,
+  kIntegerCount
+};
 // Boolean:
 enum BooleanRef : unsigned { kUnilateralContact, kFallen, kBooleanCount };
 
@@ -39,6 +45,8 @@ enum DistributionKind { kSigns = static_cast<int>(Uncertainty::kSigns), kUniform
 // Start values: the library's defaults. A gain parameter is named <law>.<gain> (value times I) or
 // <law>.omega (the law's tuning rate), with <law> the registry name; walker.cpp reads them so.
 inline constexpr SimulationOptions kDefaults{};
+inline constexpr ActuatorOptions kActuatorDefaults = kDefaults.actuators;
+inline constexpr SensingOptions kSensingDefaults = kDefaults.sensing;
 inline constexpr double kRate = kDefaultRate;
 
 /// A registry name as an FMI identifier: "ida-pbc" -> "ida_pbc".
@@ -84,6 +92,25 @@ inline constexpr Variable kVariables[] = {
    "the simulation terminates after this many steps (1 to 100000)"},
   {"unilateral_contact", Type::kBoolean, Causality::kParameter, kUnilateralContact, kDefaults.unilateral_contact, "", "",
    "a stance foot that would need to pull on the ground is a fall"},
+  {"torque_limit", Type::kReal, Causality::kParameter, kTorqueLimit, kActuatorDefaults.torque_limit, "N.m", "",
+   "per-joint torque saturation (RABBIT: 150); 0 = none"},
+  {"rate_limit", Type::kReal, Causality::kParameter, kRateLimit, kActuatorDefaults.rate_limit, "", "",
+   "per-joint torque rate limit, N.m/s; 0 = none"},
+  {"motor_time_constant", Type::kReal, Causality::kParameter, kMotorTimeConstant, kActuatorDefaults.time_constant, "s",
+   "", "first-order motor lag; 0 = none"},
+  {"mu", Type::kReal, Causality::kParameter, kMu, 0, "", "",
+   "friction coefficient of the enforced friction cone (RABBIT: 0.6); 0 = not enforced"},
+  {"encoder_resolution", Type::kReal, Causality::kParameter, kEncoderResolution, kSensingDefaults.encoder_resolution,
+   "rad", "", "encoder quantization of every angle (14 bits: 2 pi / 16384); 0 = exact"},
+  {"noise_std", Type::kReal, Causality::kParameter, kNoiseStd, kSensingDefaults.noise_std, "rad", "",
+   "Gaussian noise on the angle readings; 0 = none"},
+  {"noise_seed", Type::kInteger, Causality::kParameter, kNoiseSeed, 0, "", "", "seed of the sensor noise (>= 0)"},
+  {"delay_samples", Type::kInteger, Causality::kParameter, kDelaySamples, kSensingDefaults.delay_samples, "", "",
+   "the controller sees the readings of this many control instants ago (0 to 16)"},
+  {"velocity", Type::kEnumeration, Causality::kParameter, kVelocity, static_cast<int>(kSensingDefaults.velocity), "",
+   "Velocity", "the velocity the controller sees"},
+  {"velocity_cutoff", Type::kReal, Causality::kParameter, kVelocityCutoff, kSensingDefaults.velocity_cutoff, "rad/s", "",
+   "corner of the filtered velocity"},
   {"tau_disturbance[1]", Type::kReal, Causality::kInput, kTau + 0, 0, "N.m", "", "disturbance torque added on joint 1 (stance hip)"},
   {"tau_disturbance[2]", Type::kReal, Causality::kInput, kTau + 1, 0, "N.m", "", "disturbance torque added on joint 2 (swing hip)"},
   {"tau_disturbance[3]", Type::kReal, Causality::kInput, kTau + 2, 0, "N.m", "", "disturbance torque added on joint 3 (stance knee)"},
@@ -113,6 +140,11 @@ inline constexpr Variable kVariables[] = {
   {"fallen", Type::kBoolean, Causality::kOutput, kFallen, 0, "", "",
    "the walker stopped: it fell or an impact was invalid (outcome says which)"},
   {"outcome", Type::kEnumeration, Causality::kOutput, kOutcome, 0, "", "Outcome", "state of the simulation"},
+  {"peak_torque", Type::kReal, Causality::kOutput, kPeakTorque, 0, "N.m", "", "max |u_i| applied so far"},
+  {"peak_friction_ratio", Type::kReal, Causality::kOutput, kPeakFriction, 0, "", "",
+   "max |F_t|/F_n of the stance foot at the control instants so far"},
+  {"saturated_fraction", Type::kReal, Causality::kOutput, kSaturatedFraction, 0, "", "",
+   "share of the control instants with some joint at the torque limit"},
 };
 // clang-format on
 inline constexpr std::size_t kVariableCount = sizeof(kVariables) / sizeof(kVariables[0]);
@@ -125,6 +157,9 @@ struct EnumItem {
 };
 inline constexpr EnumItem kEnumItems[] = {
   // Controller: the registry's laws, written by describe.cpp.
+  {"Velocity", "exact", static_cast<int>(VelocitySource::kExact), "the true joint velocity"},
+  {"Velocity", "difference", static_cast<int>(VelocitySource::kDifference), "backward difference of the readings"},
+  {"Velocity", "filtered", static_cast<int>(VelocitySource::kFiltered), "that difference, low-pass filtered"},
   {"Distribution", "signs", kSigns, "s_i = +1 or -1"},
   {"Distribution", "uniform", kUniform, "s_i uniform in [-1, 1]"},
   // Same values as bipedpbc::Outcome.

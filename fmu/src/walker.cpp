@@ -266,6 +266,16 @@ void Walker::build() {
   opt.rtol = opt.atol = tolerance_;
   opt.unilateral_contact = boolean_[kUnilateralContact];
   opt.record = false;  // the importer records what it needs
+  opt.enforce_friction = real_[kMu] > 0;
+  if (opt.enforce_friction) opt.friction = real_[kMu];
+  opt.actuators = ActuatorOptions{real_[kTorqueLimit], real_[kRateLimit], real_[kMotorTimeConstant]};
+  opt.sensing.encoder_resolution = real_[kEncoderResolution];
+  opt.sensing.noise_std = real_[kNoiseStd];
+  opt.sensing.noise_seed = static_cast<unsigned long long>(integer_[kNoiseSeed]);
+  opt.sensing.delay_samples = integer_[kDelaySamples];
+  opt.sensing.velocity = static_cast<VelocitySource>(integer_[kVelocity]);
+  opt.sensing.velocity_cutoff = real_[kVelocityCutoff];
+  if (real_[kMu] < 0) throw Error("mu must be >= 0 (0: friction not enforced), got " + num(real_[kMu]));
   run->sim = std::make_unique<Simulator>(run->plant, *run->controller, opt);
   VecU q_offset;
   for (int i = 0; i < kActuated; ++i) q_offset[i] = real_[kQOffset + i];
@@ -301,6 +311,9 @@ void Walker::update_outputs() noexcept {
   const Outcome o = sim.outcome();
   integer_[kOutcome] = static_cast<int>(o);
   boolean_[kFallen] = o == Outcome::kFell || o == Outcome::kInvalidImpact;
+  real_[kPeakTorque] = sim.stats().peak_torque;
+  real_[kPeakFriction] = sim.stats().peak_friction_ratio;
+  real_[kSaturatedFraction] = sim.stats().saturated_fraction();
 }
 
 void Walker::log_new_steps(int from) noexcept {
@@ -456,6 +469,9 @@ fmi2Status Walker::set_integer(const fmi2ValueReference vr[], size_t n, const fm
                     : v.ref == kDistribution ? (x == kSigns || x == kUniform)
                     : v.ref == kSeed         ? x >= 0
                     : v.ref == kMaxSteps     ? (x >= 1 && x <= kMaxStepsLimit)
+                    : v.ref == kNoiseSeed    ? x >= 0
+                    : v.ref == kDelaySamples ? (x >= 0 && x <= kMaxDelaySamples)
+                    : v.ref == kVelocity     ? (x >= 0 && x <= static_cast<int>(VelocitySource::kFiltered))
                                              : true;
     if (!ok) throw Error(std::string("fmi2SetInteger: invalid value ") + std::to_string(x) + " for '" + v.name + "' (" + v.description + ")");
   }

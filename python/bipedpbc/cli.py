@@ -94,15 +94,52 @@ def cmd_simulate(args) -> int:
         from .studies import uncertain_model
         controller_model = uncertain_model(gait.parameters, args.uncertainty, args.seed)
     controller = make_controller(args.controller, controller_model, gait)
-    result = simulate(controller, plant=plant, steps=args.steps, control_period=args.control_period)
+    result = simulate(controller, plant=plant, steps=args.steps, control_period=args.control_period,
+                      **hardware_conditions(args))
     out = result.save(args.out)
     if not args.no_figures:
         case_study_figures(result, controller, plant, out)
     last = result.steps[-1] if result.steps else None
     print(f"{args.controller}: {result.status} ({result.reason}); {len(result.steps)} steps in {result.wall_time * 1e3:.0f} ms"
           + (f"; last step T = {last['period']:.4f} s, S = {last['length']:.4f} m" if last else ""))
+    print(f"peak torque {result.peak_torque:.1f} N m, peak |F_t|/F_n {result.peak_friction_ratio:.3f}, "
+          f"saturated at {100 * result.saturated_fraction:.1f} % of the instants")
     print(f"wrote {out / 'summary.json'}, {out / 'trajectory.npz'}" + ("" if args.no_figures else " and figures"))
     return 0 if result.status == "completed" else 1
+
+
+def hardware_conditions(args) -> dict:
+    """The real-robot keywords of bp.simulate from the command line's flags."""
+    return {"torque_limit": args.torque_limit, "rate_limit": args.rate_limit,
+            "motor_time_constant": args.motor_time_constant, "mu": args.mu,
+            "encoder_resolution": args.encoder_resolution, "noise_std": args.noise_std, "noise_seed": args.noise_seed,
+            "delay_samples": args.delay_samples, "velocity": args.velocity, "velocity_cutoff": args.velocity_cutoff}
+
+
+def add_hardware_flags(p) -> None:
+    """Real-robot conditions (docs/hardware.md); every default is the library's (all off)."""
+    act, sense = _DEFAULTS.actuators, _DEFAULTS.sensing
+    g = p.add_argument_group("real-robot conditions (docs/hardware.md; 0 = off)")
+    g.add_argument("--torque-limit", type=float, default=act.torque_limit, metavar="NM",
+                   help=f"per-joint torque saturation [N m] (RABBIT: 150; default {act.torque_limit:g})")
+    g.add_argument("--rate-limit", type=float, default=act.rate_limit, metavar="NM_PER_S",
+                   help=f"per-joint torque rate limit [N m/s] (default {act.rate_limit:g})")
+    g.add_argument("--motor-time-constant", type=float, default=act.time_constant, metavar="S",
+                   help=f"first-order motor lag [s] (default {act.time_constant:g})")
+    g.add_argument("--mu", type=float, default=None, metavar="MU",
+                   help="enforce the friction cone with this coefficient (RABBIT: 0.6; default: not enforced)")
+    g.add_argument("--encoder-resolution", type=float, default=sense.encoder_resolution, metavar="RAD",
+                   help=f"encoder quantization [rad] (14 bits: {2 * np.pi / 16384:.4g}; default {sense.encoder_resolution:g})")
+    g.add_argument("--noise-std", type=float, default=sense.noise_std, metavar="RAD",
+                   help=f"Gaussian noise on the angle readings [rad] (default {sense.noise_std:g})")
+    g.add_argument("--noise-seed", type=int, default=sense.noise_seed, metavar="K",
+                   help=f"seed of the sensor noise (default {sense.noise_seed})")
+    g.add_argument("--delay-samples", type=int, default=sense.delay_samples, metavar="K",
+                   help=f"the controller sees the readings of K control instants ago (default {sense.delay_samples})")
+    g.add_argument("--velocity", choices=["exact", "difference", "filtered"], default=sense.velocity,
+                   help=f"the velocity the controller sees (default {sense.velocity})")
+    g.add_argument("--velocity-cutoff", type=float, default=sense.velocity_cutoff, metavar="RAD_PER_S",
+                   help=f"corner of the filtered velocity [rad/s] (default {sense.velocity_cutoff:.4g})")
 
 
 def cmd_fmu(args) -> int:
@@ -147,6 +184,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gait", metavar="FILE", help="gait file (default: the shipped RABBIT gait)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--out", required=True, help="output folder")
+    add_hardware_flags(p)
     p.set_defaults(func=cmd_simulate)
     p = sub.add_parser("fmu", help="write the closed-loop walker FMU (FMI 2.0 co-simulation)")
     p.add_argument("--out", default="BipedWalker.fmu", help="file or folder (default BipedWalker.fmu)")

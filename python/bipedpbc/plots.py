@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import Dict, Optional, Sequence
 
 import numpy as np
 
@@ -293,6 +293,27 @@ def success_rate_figure(rates: dict, path: Path, title: str = "Monte-Carlo robus
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
+
+
+def ideal_vs_real_figure(rates: Dict[str, dict], path: Path, title: str) -> Path:
+    """Success rate against δ, one panel per controller, a line per condition set
+    ({label: {(controller, gain, fraction): rate}})."""
+    plt = _pyplot()
+    controllers = sorted({c for r in rates.values() for c, _, _ in r}, key=str)
+    fig, axes = plt.subplots(1, len(controllers), figsize=(3.2 * len(controllers), 3.4), sharey=True, squeeze=False)
+    for ax, c in zip(axes[0], controllers):
+        for (label, r), style in zip(rates.items(), ("o-", "s--", "^:")):
+            xs = sorted(f for cc, _, f in r if cc == c)
+            ax.plot(np.array(xs) * 100, [100 * r[(c, next(g for cc, g, ff in r if cc == c), f)] for f in xs], style,
+                    label=label)
+        ax.set_title(c)
+        ax.set_xlabel("model uncertainty δ [%]")
+        ax.set_ylim(-5, 105)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("success rate [%]")
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    return _save(fig, Path(path))
 
 
 def gain_map_figure(rates: dict, controller: str, path: Path, gain_label: str = "R1 = R2 = r") -> Path:

@@ -2,6 +2,7 @@
 measured, case study II with and without the contact check, the sweeps, the Poincare map."""
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 
@@ -25,6 +26,142 @@ def _describe(r):
         return f"walks 20 steps; Lyapunov value at impacts rises at {len(inc)} of 19 impacts" if inc else \
             "walks 20 steps; Lyapunov value at impacts never rises"
     return f"{r['status']} after {r['steps']} steps ({r['reason']})"
+
+
+def _short(reason: str) -> str:
+    """A fall reason in a few words: 'pull (F_n = -233 N) at 0.0000 s', 'slip (2.07) at 0.0000 s'."""
+    t = re.search(r"t = ([0-9.]+) s", reason)
+    at = f" at {t.group(1)} s" if t else ""
+    if "pull on the ground" in reason:
+        f = re.search(r"F_n = ([-0-9.e+]+ N)", reason)
+        return f"pull{f' (F_n = {f.group(1)})' if f else ''}{at}"
+    if "slip" in reason:
+        r = re.search(r"= ([0-9.e+]+) > mu", reason)
+        return f"slip{f' ({r.group(1)})' if r else ' (reached μ)'}{at}"
+    return reason
+
+
+def _cell(r: dict) -> str:
+    """One run under real-robot conditions, in a table cell."""
+    if r["status"] == "completed":
+        return f"{r['steps']} steps, {r['peak_torque']:.0f} N m, {r['peak_friction_ratio']:.2f}"
+    return f"fell in step {r['steps'] + 1}: {_short(r['reason'])}"
+
+
+def render_hardware(h: dict, rel) -> str:
+    """The section 'Under real-robot conditions' from hardware_study's numbers."""
+    laws = list(dict.fromkeys(r["controller"] for r in h["ablations"]))
+    labels = list(dict.fromkeys(r["label"] for r in h["ablations"]))
+    find = {(r["label"], r["controller"], r["start"]): r for r in h["ablations"]}
+
+    def table(start):
+        head = "| conditions | " + " | ".join(laws) + " |\n|---|" + "---|" * len(laws)
+        rows = [f"| {lab} | " + " | ".join(_cell(find[(lab, c, start)]) for c in laws) + " |" for lab in labels]
+        return head + "\n" + "\n".join(rows)
+
+    walks = lambda lab, c, start: find[(lab, c, start)]["status"] == "completed"  # noqa: E731
+    real = "all (real robot)"
+    cs2 = {(r["label"], r["controller"], r["start"]): r for r in h["case_study_2"]}
+    cs2_rows = "\n".join(f"| {c} | {st} | {_cell(cs2[('ideal', c, st)])} | {_cell(cs2[(real, c, st)])} |"
+                          for c in ("ida-pbc", "pbc") for st in ("case-study", "orbit"))
+    scales = sorted({r["scale"] for r in h["starts"]}, reverse=True)
+    start_rows = "\n".join(
+        f"| {c} | " + " | ".join(("walks" if r["status"] == "completed" else "falls") +
+                                 f" ({r['ideal_peak_torque']:.0f} N m, {r['ideal_peak_friction_ratio']:.2f})"
+                                 for r in h["starts"] if r["controller"] == c) + " |" for c in laws)
+    def gentle_scale(c_):  # the largest fraction from which this law and every smaller one walk
+        best = None
+        for r in sorted((r for r in h["starts"] if r["controller"] == c_), key=lambda r: r["scale"]):
+            if r["status"] != "completed":
+                break
+            best = r["scale"]
+        return best
+
+    gentle = {c_: gentle_scale(c_) for c_ in laws}
+    rates = {k: {tuple(x.split("|")): v for x, v in r.items()} for k, r in h["rates"].items()}
+    rate = lambda k, c, f: next(v for (cc, ff), v in rates[k].items() if cc == c and abs(float(ff) - f) < 1e-9)  # noqa: E731
+    mc_laws = list(dict.fromkeys(c for c, _ in rates["ideal"]))
+    mc_rows = "\n".join(f"| {100 * f:.0f} % | " + " | ".join(f"{100 * rate('ideal', c, f):.0f} % → {100 * rate('real', c, f):.0f} %"
+                                                            for c in mc_laws) + " |" for f in h["fractions"])
+    claim1 = walks(real, "ida-pbc", "case-study")
+    ida40, pbc40 = cs2[(real, "ida-pbc", "orbit")], cs2[(real, "pbc", "orbit")]
+    singles = labels[1:6]  # each condition alone
+    stops_all = lambda start: [lab for lab in singles if not any(walks(lab, c_, start) for c_ in laws)]  # noqa: E731
+    stops_some = [lab for lab in singles if not all(walks(lab, c_, "orbit") for c_ in laws)]
+    ideal_cs = [find[("ideal", c_, "case-study")] for c_ in laws]
+    torque_range = f"{min(r['peak_torque'] for r in ideal_cs) / 1e3:.1f}–{max(r['peak_torque'] for r in ideal_cs) / 1e3:.1f} kN m"
+    friction_range = f"{min(r['peak_friction_ratio'] for r in ideal_cs):.1f}–{max(r['peak_friction_ratio'] for r in ideal_cs):.1f}"
+    gait_friction = max(find[("ideal", c_, "orbit")]["peak_friction_ratio"] for c_ in laws)
+    anyone_real = any(walks(real, c_, st) for c_ in laws for st in ("case-study", "orbit"))
+    variants = [lab for lab in labels[7:]]
+    variant_text = "; ".join(
+        f"{lab}: {min(find[(lab, c_, 'orbit')]['steps'] for c_ in laws)}–{max(find[(lab, c_, 'orbit')]['steps'] for c_ in laws)} "
+        f"steps from the orbit, ended by " + ", ".join(sorted({_short(find[(lab, c_, 'orbit')]['reason']).split(' ')[0]
+                                                                for c_ in laws if not walks(lab, c_, 'orbit')})) or "nothing"
+        for lab in variants)
+    safe = [g for g in gentle.values() if g is not None]
+    offsets = [abs(x) for x in h["q_offset"]]
+    safe_text = (f"{100 * min(safe):g} % of it ({1e3 * min(safe) * min(offsets):.1f}–{1e3 * min(safe) * max(offsets):.1f} mrad) "
+                 "and less" if safe else "none of the fractions tried")
+    c = h["conditions"]
+    draws = f"{h['draws']} draw{'s' if h['draws'] != 1 else ''}"
+    return f"""## Under real-robot conditions
+
+The same laws with the default gains of case study I (every law's rate 200/s: IDA-PBC R1 = R2 = 200 I, [6] and the PD
+K_p = ω² M̄*, K_d = 2ω M̄*, IO-lin K_p = 200² I, K_d = 400 I), on a robot with RABBIT's motor limit
+(|u_i| ≤ {c['torque_limit']:g} N m), the friction cone μ = {c['mu']:g} enforced (checked at every control instant
+and found between them by root-finding), 14-bit encoders on every angle ({c['encoder_resolution']:.3g} rad), the
+controller {c['delay_samples']} sample late and the velocity a backward difference of the readings
+(docs/hardware.md). Each cell: steps walked, peak torque, peak |F_t|/F_n; or why the robot fell. Table:
+`{rel(h['files']['ablations'])}`.
+
+From the case-study start:
+
+{table('case-study')}
+
+From the gait's own post-impact state (a robot launched into its gait):
+
+{table('orbit')}
+
+**What breaks what.** From the case-study start the ideal robot needs {torque_range} and a friction ratio of
+{friction_range} in the first milliseconds. Alone, {', '.join(stops_all('case-study')) or 'no condition'} stop{'s' if len(stops_all('case-study')) == 1 else ''} every
+law from there. From the orbit, {('each condition alone leaves every law walking' if not stops_some else
+'alone, ' + ', '.join(stops_some) + ' stop some law')}; all together stop {'every law' if not anyone_real else 'some laws'}:
+14-bit readings differenced at 1 kHz carry a velocity noise of {c['encoder_resolution'] * 1000:.2f} rad/s, which the
+200/s gains turn into torque at the limit (14-bit encoders alone raise the orbit's peak torque from
+{find[('ideal', 'ida-pbc', 'orbit')]['peak_torque']:.0f} to {find[('14-bit encoders', 'ida-pbc', 'orbit')]['peak_torque']:.0f} N m for IDA-PBC).
+The variants: {variant_text}. The shipped gait itself uses |F_t|/F_n = {gait_friction:.2f} of the {c['mu']:g} available.
+
+**A start a real robot could make.** With the torque limit and the friction cone (ideal sensors), from a
+fraction of the case-study offset (velocity 1 − 0.1 × fraction of the orbit's); in brackets the ideal robot's
+peak torque and friction ratio:
+
+| law | {' | '.join(f'{100 * x:g} %' for x in scales)} |
+|---|{'---|' * len(scales)}
+{start_rows}
+
+Every law walks from {safe_text}: that start, or the orbit, is one a real RABBIT could make; the case studies' is not.
+
+**Case study II (40 %, its seed) under the real-robot conditions:**
+
+| law | start | ideal robot | real robot |
+|---|---|---|---|
+{cs2_rows}
+
+**Monte-Carlo success rate from the orbit**, {draws} per δ, ideal → real:
+
+| δ | {' | '.join(mc_laws)} |
+|---|{'---|' * len(mc_laws)}
+{mc_rows}
+
+![success rate, ideal against real]({rel(h['files']['figure'])})
+
+**Which of the paper's claims survive.** Claim I (IDA-PBC walks from off-orbit initial conditions):
+{'survives' if claim1 else 'does not survive'} from the case-study start. Claim II (IDA-PBC robust to 40 % model
+error, [6] not): from the orbit IDA-PBC {'walks' if ida40['status'] == 'completed' else 'falls'} ({_cell(ida40)}) and [6]
+{'walks' if pbc40['status'] == 'completed' else 'falls'} ({_cell(pbc40)}). {('No law walks under all the conditions, so here the '
+'sensors and the gains decide, not the control law.') if not anyone_real else ''}
+"""
 
 
 def render(s: dict, spec, files: dict, out: Path) -> str:
@@ -117,6 +254,7 @@ Table: `{rel(files['sweep table'])}`.
 ![success rate]({rel(files['sweep plot'])})
 ![gain map]({rel(files['gain map plot'])})
 
+{render_hardware(s['real_robot'], rel) if 'real_robot' in s else ''}
 ## Full-order stability (Poincaré map, continuous control)
 
 | controller | spectral radius |

@@ -12,7 +12,7 @@ import logging
 import os
 import sys
 from contextlib import contextmanager, nullcontext
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Dict, Iterable, List, Optional, Sequence, Union
 
@@ -33,6 +33,14 @@ def uncertain_model(parameters: Parameters, fraction: float, seed: int, distribu
     """The controller's model under the uncertainty protocol of docs/uncertainty.md: every mass,
     inertia and CoM distance (and optionally length) scaled by (1 + fraction * s_i)."""
     return Model(parameters.perturbed(fraction, seed, distribution, lengths))
+
+
+STARTS = ("case-study", "orbit")
+
+
+def condition_label(conditions: Optional[Dict[str, object]]) -> str:
+    """A short stable text for a set of real-robot keywords ('' for the ideal robot)."""
+    return " ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in sorted((conditions or {}).items()))
 
 
 def judge(steps: List[dict], requested: int, gait: Gait) -> Dict[str, object]:
@@ -56,15 +64,21 @@ def run_case(controller: Union[str, Callable[[Model, Gait], Controller]], fracti
              distribution: str = "signs", steps: int = 20,
              control_period: float = SimulationOptions().control_period,
              unilateral_contact: bool = True, gait_json: Optional[str] = None,
-             gains: Optional[Dict[str, object]] = None, return_result: bool = False):
+             gains: Optional[Dict[str, object]] = None, return_result: bool = False,
+             conditions: Optional[Dict[str, object]] = None, start: str = "case-study"):
     """One closed-loop run with the controller's model perturbed by (fraction, seed). `controller`
     is a law's name, or a factory (model, gait) -> Controller such as a bp.Controller subclass
     written in Python (then without gain or gains). `gain` is
     the law's tuning rate (bp.REGISTRY says what it sets): for ida-pbc R1 = R2 = gain; for pbc and
     io-lin it is the pole frequency omega (Kp = omega^2 ..., Kd = 2 omega ...); `gains` instead sets them by name, as
-    make_controller does. Returns one table row; with return_result=True the run is recorded and
-    (row, SimulationResult, controller) returned, (row, None, None) for an invalid model."""
-    from .simulation import controller_gains, make_controller, simulate
+    make_controller does. `conditions` are real-robot keywords of bp.simulate (torque_limit, mu,
+    encoder_resolution, delay_samples, velocity, ...; docs/hardware.md); `start` is "case-study"
+    (the documented off-orbit start) or "orbit" (the gait's own post-impact state). Returns one
+    table row; with return_result=True the run is recorded and (row, SimulationResult,
+    controller) returned, (row, None, None) for an invalid model."""
+    if start not in STARTS:
+        raise ValueError(f"run_case: start must be one of {', '.join(STARTS)}, got {start!r}")
+    from .simulation import controller_gains, make_controller, off_orbit_state, orbit_state, simulate
 
     if gain is not None and gains:
         raise ValueError("run_case: give gain or gains, not both")
@@ -73,13 +87,14 @@ def run_case(controller: Union[str, Callable[[Model, Gait], Controller]], fracti
     gait = Gait.from_json(gait_json) if gait_json else Gait.default()
     plant = Model(gait.parameters)
     row: Dict[str, object] = {"controller": controller if isinstance(controller, str) else "", "fraction": fraction,
-                              "seed": seed,
+                              "seed": seed, "start": start, "conditions": condition_label(conditions),
                               "gain": gain if gain is not None else "", "distribution": distribution,
                               "unilateral_contact": unilateral_contact}
     try:
         model = uncertain_model(gait.parameters, fraction, seed, distribution)
     except ValueError as e:
         row.update(status="invalid_model", reason=str(e), steps=0, success=False, period_error=np.inf,
+                   peak_torque=np.nan, peak_friction_ratio=np.nan, saturated_fraction=np.nan,
                    length_error=np.inf, lyapunov_settled=False, lyapunov_first=np.nan, lyapunov_last=np.nan)
         return (row, None, None) if return_result else row
     # The registry's tuning rate: R1 = R2 = r I for ida-pbc, the pole frequency for the others.
@@ -89,9 +104,12 @@ def run_case(controller: Union[str, Callable[[Model, Gait], Controller]], fracti
     else:
         gains = controller_gains(controller, gait, float(gain)) if gain is not None else dict(gains or {})
         c = make_controller(controller, model, gait, **gains)
-    result = simulate(c, plant=plant, steps=steps, control_period=control_period,
-                      unilateral_contact=unilateral_contact, record=return_result)
+    x0 = orbit_state(plant, gait) if start == "orbit" else off_orbit_state(plant, gait)
+    result = simulate(c, *x0, plant=plant, steps=steps, control_period=control_period,
+                      unilateral_contact=unilateral_contact, record=return_result, **(conditions or {}))
     row.update(status=result.status, reason=result.reason, steps=len(result.steps),
+               peak_torque=result.peak_torque, peak_friction_ratio=result.peak_friction_ratio,
+               saturated_fraction=result.saturated_fraction,
                lyapunov_first=result.steps[0]["lyapunov_at_impact"] if result.steps else np.nan,
                lyapunov_last=result.steps[-1]["lyapunov_at_impact"] if result.steps else np.nan,
                **judge(result.steps, steps, gait))
@@ -108,12 +126,15 @@ class SweepSpec:
     distribution: str = "signs"
     steps: int = 20
     unilateral_contact: bool = True
+    conditions: Dict[str, object] = field(default_factory=dict)  # real-robot keywords (docs/hardware.md)
+    start: str = "case-study"
 
     def cases(self) -> List[dict]:
         """Every run, in a fixed order. Draw k uses seed + k for every fraction, controller and
         gain (common random numbers: the comparison sees the same parameter directions)."""
         return [dict(controller=c, fraction=float(f), seed=self.seed + k, gain=g,
-                     distribution=self.distribution, steps=self.steps, unilateral_contact=self.unilateral_contact)
+                     distribution=self.distribution, steps=self.steps, unilateral_contact=self.unilateral_contact,
+                     conditions=dict(self.conditions), start=self.start)
                 for c in self.controllers for g in self.gains for f in self.fractions for k in range(self.draws)]
 
 
@@ -159,7 +180,8 @@ def sweep(spec: SweepSpec, scheduler: Optional[str] = None, workers: Optional[in
 
 
 COLUMNS = ["controller", "gain", "fraction", "seed", "distribution", "unilateral_contact", "status", "steps", "success", "period_error",
-           "length_error", "lyapunov_settled", "lyapunov_first", "lyapunov_last", "reason"]
+           "length_error", "lyapunov_settled", "lyapunov_first", "lyapunov_last", "reason", "start", "conditions",
+           "peak_torque", "peak_friction_ratio", "saturated_fraction"]
 
 
 def save_table(rows: Iterable[dict], path: Path) -> Path:

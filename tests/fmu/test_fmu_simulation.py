@@ -70,8 +70,8 @@ def expected_outputs(ref, plant, period):
     return out
 
 
-def assert_outputs_match(res, ref, plant, period=1e-3, tol=TOL):
-    exp = expected_outputs(ref, plant, period)
+def assert_outputs_match(res, ref, plant, period=1e-3, tol=TOL, skip=()):
+    exp = {k: v for k, v in expected_outputs(ref, plant, period).items() if k not in skip}
     assert len(res) == len(exp["time"]), (len(res), len(exp["time"]))
     for name, want in exp.items():
         got = res[name]
@@ -106,6 +106,13 @@ CASES = {
                               "q_offset[3]": 0.02, "q_offset[4]": 0.04, "velocity_scale": 0.95}),
         dict(controller="io-lin", gains={"Kp": 22500.0, "Kd": 300.0}, q_offset=(0.01, 0.0, 0.02, 0.04),
              velocity_scale=0.95)),
+    "real-robot conditions from the orbit": (
+        dict(controller=1, **{f"q_offset[{i}]": 0.0 for i in range(1, 5)}, velocity_scale=1.0, torque_limit=20.0,
+             rate_limit=2e4, mu=0.7, encoder_resolution=1e-5, noise_std=2e-5, noise_seed=3, delay_samples=1,
+             velocity=2, velocity_cutoff=1500.0),
+        dict(controller="ida-pbc", q_offset=(0.0, 0.0, 0.0, 0.0), velocity_scale=1.0, torque_limit=20.0,
+             rate_limit=2e4, mu=0.7, encoder_resolution=1e-5, noise_std=2e-5, noise_seed=3, delay_samples=1,
+             velocity="filtered", velocity_cutoff=1500.0)),
     "no unilateral contact check": (
         dict(controller=1, unilateral_contact=False), dict(controller="ida-pbc", unilateral_contact=False)),
 }
@@ -116,8 +123,13 @@ def test_parameters_mean_what_the_library_means(fmu_file, gait, plant, case):
     start, settings = CASES[case]
     res = fmu_run(fmu_file, max_steps=4, **start)
     ref = library_run(gait, steps=4, **settings)
-    assert ref.status == "completed"
-    assert_outputs_match(res, ref, plant)
+    assert ref.status == "completed", ref.reason
+    # The FMU's lyapunov is the value at the true state; the library records the controller's own,
+    # at what its sensors showed it: the two differ when there are sensors.
+    assert_outputs_match(res, ref, plant, skip=("lyapunov",) if "delay_samples" in settings else ())
+    last = res[-1]
+    assert last["peak_torque"] == ref.peak_torque and last["peak_friction_ratio"] == ref.peak_friction_ratio
+    assert last["saturated_fraction"] == ref.saturated_fraction
 
 
 def test_control_period_and_tolerance(fmu_file, gait, plant):

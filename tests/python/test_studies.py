@@ -170,3 +170,39 @@ def test_reproduce_report_numbers_match_the_summary(quick):
         assert f"{100 * value:.0f} %" in text
     cs1 = summary["case_study_1"]["controllers"]["ida-pbc"]["continuous"]
     assert f"fitted rate {cs1['decay_rate_first_step']:.2f}/s" in text
+
+
+def test_reproduce_real_robot_section_comes_from_the_run(quick):
+    out, report = quick
+    text = report.read_text()
+    section = text[text.index("## Under real-robot conditions"):text.index("## Full-order stability")]
+    real = json.loads((out / "summary.json").read_text())["real_robot"]
+    assert (out / "real_robot" / "success_ideal_vs_real.png").stat().st_size > 1000
+    with open(out / "real_robot" / "real_robot_runs.csv") as f:
+        runs = list(csv.DictReader(f))
+    assert len(runs) == len(real["ablations"]) + len(real["case_study_2"])
+    for row in real["ablations"]:  # every cell of the two ablation tables is one run of the table
+        if row["status"] == "completed":
+            cell = f"{row['steps']} steps, {row['peak_torque']:.0f} N m, {row['peak_friction_ratio']:.2f}"
+        else:
+            cell = f"fell in step {row['steps'] + 1}: "
+        assert cell in section, cell
+    assert f"{1000 * real['conditions']['encoder_resolution']:.2f} rad/s" in section
+    for key, value in real["rates"]["real"].items():
+        assert f"→ {100 * value:.0f} %" in section
+    # the ideal robot with the same ablation code walks from the orbit: the study can tell them apart
+    assert all(r["status"] == "completed" for r in real["ablations"] if r["label"] == "ideal")
+
+
+def test_run_case_takes_real_robot_conditions_and_a_start():
+    from bipedpbc.studies import run_case
+
+    limited = run_case("ida-pbc", 0.0, 0, steps=2, start="orbit", conditions={"torque_limit": 15.0})
+    assert limited["status"] == "completed" and limited["peak_torque"] <= 15.0 and limited["saturated_fraction"] > 0
+    assert limited["conditions"] == "torque_limit=15" and limited["start"] == "orbit"
+    ideal = run_case("ida-pbc", 0.0, 0, steps=2, start="orbit")
+    assert ideal["peak_torque"] > 15.0 and ideal["saturated_fraction"] == 0.0 and ideal["conditions"] == ""
+    with pytest.raises(ValueError, match="start must be one of case-study, orbit"):
+        run_case("ida-pbc", 0.0, 0, start="standing")
+    with pytest.raises(bp.Error, match="delay_samples"):
+        run_case("ida-pbc", 0.0, 0, conditions={"delay_samples": 99})

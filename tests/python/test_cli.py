@@ -1,0 +1,61 @@
+"""The command line, run as a user runs it (a subprocess of the installed entry point)."""
+import json
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import bipedpbc as bp
+
+EXE = shutil.which("bipedpbc") or f"{sys.executable} -m bipedpbc"
+
+
+def run(*args, check=True):
+    r = subprocess.run([*EXE.split(), *args], capture_output=True, text=True, timeout=300)
+    if check:
+        assert r.returncode in (0, 1), r.stderr
+    return r
+
+
+def test_simulate_help_lists_the_registry_and_the_real_robot_flags():
+    text = run("simulate", "--help").stdout
+    for name in bp.CONTROLLERS:
+        assert name in text
+    for flag in ("--torque-limit", "--rate-limit", "--motor-time-constant", "--mu", "--encoder-resolution",
+                 "--noise-std", "--noise-seed", "--delay-samples", "--velocity", "--velocity-cutoff"):
+        assert flag in text, flag
+    assert "(default 20)" in text and "(default 0.001)" in text  # the library's defaults
+
+
+def test_simulate_with_real_robot_conditions_records_them(tmp_path):
+    out = tmp_path / "run"
+    r = run("simulate", "--controller", "pbc", "--steps", "2", "--torque-limit", "150", "--mu", "0.6",
+            "--encoder-resolution", "1e-5", "--delay-samples", "1", "--velocity", "filtered", "--noise-std", "1e-5",
+            "--noise-seed", "4", "--no-figures", "--out", str(out))
+    summary = json.loads((out / "summary.json").read_text())
+    s = summary["settings"]
+    assert s["torque_limit"] == 150.0 and s["enforce_friction"] is True and s["friction"] == 0.6
+    assert s["encoder_resolution"] == 1e-5 and s["delay_samples"] == 1 and s["velocity"] == "filtered"
+    assert s["noise_std"] == 1e-5 and s["noise_seed"] == 4
+    assert summary["peak_torque"] <= 150.0
+    assert "peak torque" in r.stdout
+    u = np.load(out / "trajectory.npz")["u"]
+    assert np.abs(u).max() <= 150.0  # the torque that reached the plant
+    # the same run from Python gives the same file content
+    g = bp.Gait.default()
+    m = bp.Model(g.parameters)
+    again = bp.simulate(bp.make_controller("pbc", m, g), steps=2, torque_limit=150.0, mu=0.6, encoder_resolution=1e-5,
+                        delay_samples=1, velocity="filtered", noise_std=1e-5, noise_seed=4)
+    assert again.status == summary["status"] and again.peak_torque == summary["peak_torque"]
+
+
+@pytest.mark.parametrize("flags, words", [
+    (["--delay-samples", "17"], "delay_samples must be 0 to 16"),
+    (["--torque-limit", "-1"], "torque_limit must be >= 0"),
+    (["--control-period", "0", "--encoder-resolution", "1e-4"], "control_period > 0"),
+])
+def test_simulate_refuses_bad_conditions_in_one_line(tmp_path, flags, words):
+    r = run("simulate", *flags, "--no-figures", "--out", str(tmp_path / "x"), check=False)
+    assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr
