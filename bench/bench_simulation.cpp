@@ -163,18 +163,39 @@ int main(int argc, char** argv) {
                 r.target > 0 ? (std::string("<= ") + std::to_string(static_cast<int>(r.target)) +
                                 (r.ns <= r.target ? " ok" : " MISS")).c_str() : "");
 
-  SimulationOptions hold, restart, continuous;
+  SimulationOptions hold, restart, continuous, real, lag;
   restart.restart_at_samples = true;
   continuous.control_period = 0.0;
-  const SimResult sims[] = {time_simulation("1 ms hold (default)", model, *ida, hold, q0, dq0, runs),
-                            time_simulation("1 ms hold, restart_at_samples", model, *ida, restart, q0, dq0, runs),
-                            time_simulation("continuous control", model, *ida, continuous, q0, dq0, runs)};
+  // Every real-robot switch on but the lag, mild enough that the walk from the orbit completes its
+  // 20 steps (docs/hardware.md); and the lag alone, which restarts CVODE at every instant.
+  real.actuators.torque_limit = 150.0;
+  real.actuators.rate_limit = 1e5;
+  real.enforce_friction = true;
+  real.friction = 0.8;
+  real.sensing.encoder_resolution = 1e-6;
+  real.sensing.noise_std = 1e-6;
+  real.sensing.delay_samples = 1;
+  real.sensing.velocity = VelocitySource::kFiltered;
+  real.sensing.velocity_cutoff = 3000.0;
+  lag.actuators.time_constant = 1e-3;
+  const State orbit = orbit_state(model, gait, gait.theta_plus);
+  const SimResult sims[] = {
+      time_simulation("1 ms hold (default)", model, *ida, hold, q0, dq0, runs),
+      time_simulation("1 ms hold, restart_at_samples", model, *ida, restart, q0, dq0, runs),
+      time_simulation("continuous control", model, *ida, continuous, q0, dq0, runs),
+      time_simulation("from the orbit, ideal", model, *ida, hold, orbit.q, orbit.dq, runs),
+      time_simulation("from the orbit, real robot", model, *ida, real, orbit.q, orbit.dq, runs),
+      time_simulation("from the orbit, motor lag", model, *ida, lag, orbit.q, orbit.dq, runs)};
+  constexpr size_t kSims = sizeof sims / sizeof *sims;
   std::printf("\n20-step walk, IdaPbc, rtol = atol = 1e-8, %d runs (target for the 1 ms hold: <= 50 ms)\n", runs);
   std::printf("%-32s %10s %10s %12s %12s %10s\n", "set-up", "median ms", "min ms", "steps/1ms", "rhs/1ms", "sim s");
   for (const SimResult& r : sims)
     std::printf("%-32s %10.2f %10.2f %12.2f %12.2f %10.3f  %s\n", r.name.c_str(), r.median_ms, r.min_ms,
                 r.steps_per_interval, r.rhs_per_interval, r.simulated_s, r.outcome.c_str());
   std::printf("1 ms hold: %s\n", sims[0].median_ms <= 50 ? "ok" : "MISS");
+  const double extra = sims[4].median_ms / sims[3].median_ms - 1.0;
+  std::printf("real-robot conditions: %+.1f %% against the ideal walk from the orbit (target <= +10 %%): %s\n",
+              100 * extra, extra <= 0.10 ? "ok" : "MISS");
 
   if (!json.empty()) {
     std::ofstream out(json);
@@ -182,7 +203,7 @@ int main(int argc, char** argv) {
         << "\", \"load_average\": " << load << ",\n  \"controller_ns\": {";
     for (size_t i = 0; i < 3; ++i) out << (i ? ", " : "") << "\"" << rows[i].name << "\": " << rows[i].ns;
     out << "},\n  \"simulation\": [";
-    for (size_t i = 0; i < 3; ++i)
+    for (size_t i = 0; i < kSims; ++i)
       out << (i ? "," : "") << "\n    {\"setup\": \"" << sims[i].name << "\", \"median_ms\": " << sims[i].median_ms
           << ", \"min_ms\": " << sims[i].min_ms << ", \"steps_per_interval\": " << sims[i].steps_per_interval
           << ", \"rhs_per_interval\": " << sims[i].rhs_per_interval << ", \"simulated_s\": " << sims[i].simulated_s
