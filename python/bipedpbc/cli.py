@@ -84,7 +84,7 @@ def cmd_design_gait(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from . import Gait, make_controller, simulate
+    from . import Gait, make_controller, off_orbit_state, orbit_state, simulate
     from .plots import case_study_figures
 
     gait = Gait.load(args.gait) if args.gait else Gait.default()
@@ -94,7 +94,8 @@ def cmd_simulate(args) -> int:
         from .studies import uncertain_model
         controller_model = uncertain_model(gait.parameters, args.uncertainty, args.seed)
     controller = make_controller(args.controller, controller_model, gait)
-    result = simulate(controller, plant=plant, steps=args.steps, control_period=args.control_period,
+    x0 = orbit_state(plant, gait) if args.start == "orbit" else off_orbit_state(plant, gait)
+    result = simulate(controller, *x0, plant=plant, steps=args.steps, control_period=args.control_period,
                       **hardware_conditions(args))
     out = result.save(args.out)
     if not args.no_figures:
@@ -182,6 +183,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--control-period", type=float, default=_DEFAULTS.control_period,
                    help=f"zero-order hold [s]; 0 = continuous (default {_DEFAULTS.control_period})")
     p.add_argument("--gait", metavar="FILE", help="gait file (default: the shipped RABBIT gait)")
+    p.add_argument("--start", choices=["case-study", "orbit"], default="case-study",
+                   help="the case studies' off-orbit start, or the gait's own post-impact state, a start a "
+                        "real robot could make (docs/hardware.md; default case-study)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--out", required=True, help="output folder")
     add_hardware_flags(p)
@@ -192,7 +196,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("reproduce", help="the main job: the paper's case studies and figures")
     p.add_argument("--out", default="results", help="output folder (default: results)")
     p.add_argument("--gait", metavar="FILE", help="gait file (default: the shipped RABBIT gait)")
-    p.add_argument("--quick", action="store_true", help="a minute-long smoke run (fewer cases)")
+    p.add_argument("--quick", action="store_true", help="a smaller run of every part (fewer cases and draws)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (default: a local cluster)")
     p.add_argument("--workers", type=int, help="local Dask worker processes (default: min(2, cores))")
     p.set_defaults(func=cmd_reproduce)

@@ -9,8 +9,9 @@ from typing import Callable, Dict, List
 
 import numpy as np
 
-from ._core import CASE_STUDY_Q_OFFSET, Gait
+from ._core import CASE_STUDY_Q_OFFSET, DEFAULT_RATE, Gait
 from .case_studies import CASE2_SEED
+from .simulation import REGISTRY
 from .studies import SweepSpec, condition_label, run_case, save_table, success_rates, sweep
 
 RABBIT_TORQUE_LIMIT = 150.0  # N m, RABBIT's motors
@@ -30,6 +31,12 @@ ABLATIONS: List[tuple] = [
     ("all, encoders on the motors (×50 gear)", {**REAL, "encoder_resolution": ENCODER_14_BITS / 50}),
     ("all, filtered velocity (100 Hz)", {**REAL, "velocity": "filtered"}),
 ]
+# What it takes (measured, docs/hardware.md): encoders on the motor side, a 200 Hz velocity filter
+# and half the gains' rate.
+RETUNED: Dict[str, object] = {**REAL, "encoder_resolution": ENCODER_14_BITS / 50, "velocity": "filtered",
+                              "velocity_cutoff": 2 * np.pi * 200}
+RETUNED_RATE = 100.0
+RETUNED_LABEL = "all, retuned: motor encoders, 200 Hz filter, rate 100/s"
 START_SCALES = (1.0, 0.5, 0.25, 0.1, 0.05, 0.02, 0.0)  # of the case-study offset (0: the orbit)
 CONTROLLERS = ("ida-pbc", "pbc", "io-lin")
 
@@ -51,10 +58,12 @@ def hardware_study(out: Path, gait: Gait, client, quick: bool = False,
     base = dict(seed=0, steps=20, gait_json=gait_json)
 
     say("  ablations: each condition alone, from the case-study start and from the orbit")
-    ablation_cases = [dict(controller=c, fraction=0.0, conditions=cond, start=start, **base)
-                      for _, cond in ABLATIONS for c in CONTROLLERS + ("pd",) for start in ("case-study", "orbit")]
+    sets = ABLATIONS + [(RETUNED_LABEL, RETUNED)]
+    ablation_cases = [dict(controller=c, fraction=0.0, conditions=cond, start=start,
+                           gain=RETUNED_RATE if name == RETUNED_LABEL else None, **base)
+                      for name, cond in sets for c in CONTROLLERS + ("pd",) for start in ("case-study", "orbit")]
     ablation_rows = _map(client, ablation_cases)
-    labels = {condition_label(cond): name for name, cond in ABLATIONS}
+    labels = {(condition_label(cond), RETUNED_RATE if name == RETUNED_LABEL else ""): name for name, cond in sets}
 
     say("  case study II under the real-robot conditions (40 %)")
     cs2_cases = [dict(controller=c, fraction=0.4, seed=CASE2_SEED, steps=20, gait_json=gait_json, conditions=cond,
@@ -75,16 +84,21 @@ def hardware_study(out: Path, gait: Gait, client, quick: bool = False,
     draws = 1 if quick else 4
     specs = {"ideal": SweepSpec(controllers=CONTROLLERS, fractions=fractions, draws=draws, start="orbit"),
              "real": SweepSpec(controllers=CONTROLLERS, fractions=fractions, draws=draws, start="orbit",
-                               conditions=REAL)}
+                               conditions=REAL),
+             "real, retuned": SweepSpec(controllers=CONTROLLERS, fractions=fractions, draws=draws, start="orbit",
+                                        conditions=RETUNED, gains=(RETUNED_RATE,))}
     mc = {k: sweep(spec, client=client, progress=False) for k, spec in specs.items()}
     rates = {k: success_rates(rows) for k, rows in mc.items()}
 
     files = {"ablations": save_table(ablation_rows + cs2_rows, out / "real_robot_runs.csv"),
-             "sweep": save_table(mc["ideal"] + mc["real"], out / "real_robot_sweep.csv"),
+             "sweep": save_table([r for rows in mc.values() for r in rows], out / "real_robot_sweep.csv"),
              "figure": ideal_vs_real_figure(rates, out / "success_ideal_vs_real.png",
                                             f"Success rate from the orbit, {draws} draws per δ")}
     return {"conditions": {k: (v if not isinstance(v, float) else float(v)) for k, v in REAL.items()},
-            "ablations": [dict(label=labels[r["conditions"]], **_brief(r)) for r in ablation_rows],
+            "rate": DEFAULT_RATE, "gains": {spec["name"]: spec["rate"] for spec in REGISTRY},
+            "ablations": [dict(label=labels[(r["conditions"], r["gain"])], **_brief(r)) for r in ablation_rows],
+            "retuned": {"label": RETUNED_LABEL, "rate": RETUNED_RATE,
+                        "conditions": {k: (v if not isinstance(v, float) else float(v)) for k, v in RETUNED.items()}},
             "case_study_2": [dict(label="all (real robot)" if r["conditions"] else "ideal", **_brief(r))
                              for r in cs2_rows],
             "starts": start_rows, "q_offset": list(offset), "draws": draws, "fractions": list(fractions),

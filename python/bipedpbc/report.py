@@ -81,8 +81,17 @@ def render_hardware(h: dict, rel) -> str:
     rates = {k: {tuple(x.split("|")): v for x, v in r.items()} for k, r in h["rates"].items()}
     rate = lambda k, c, f: next(v for (cc, ff), v in rates[k].items() if cc == c and abs(float(ff) - f) < 1e-9)  # noqa: E731
     mc_laws = list(dict.fromkeys(c for c, _ in rates["ideal"]))
-    mc_rows = "\n".join(f"| {100 * f:.0f} % | " + " | ".join(f"{100 * rate('ideal', c, f):.0f} % → {100 * rate('real', c, f):.0f} %"
+    mc_rows = "\n".join(f"| {100 * f:.0f} % | " + " | ".join(" → ".join(f"{100 * rate(k, c, f):.0f} %" for k in rates)
                                                             for c in mc_laws) + " |" for f in h["fractions"])
+    retuned = h["retuned"]
+    tuned_key = next((k for k in rates if k not in ("ideal", "real")), None)
+    f40 = min(h["fractions"], key=lambda f: abs(f - 0.4))
+    retuned_claim = "" if tuned_key is None else (
+        f"Retuned for the hardware ({retuned['label'].split(': ', 1)[-1]}), the success rate at δ = {100 * f40:.0f} % is "
+        + ", ".join(f"{c_} {100 * rate(tuned_key, c_, f40):.0f} %" for c_ in mc_laws) + " over "
+        f"{h['draws']} draw{'s' if h['draws'] != 1 else ''}: "
+        + ("IDA-PBC keeps an edge over [6]." if rate(tuned_key, "ida-pbc", f40) > rate(tuned_key, "pbc", f40)
+           else "IDA-PBC does no better than [6], so the paper's robustness claim does not carry over to this robot."))
     claim1 = walks(real, "ida-pbc", "case-study")
     ida40, pbc40 = cs2[(real, "ida-pbc", "orbit")], cs2[(real, "pbc", "orbit")]
     singles = labels[1:6]  # each condition alone
@@ -93,7 +102,7 @@ def render_hardware(h: dict, rel) -> str:
     friction_range = f"{min(r['peak_friction_ratio'] for r in ideal_cs):.1f}–{max(r['peak_friction_ratio'] for r in ideal_cs):.1f}"
     gait_friction = max(find[("ideal", c_, "orbit")]["peak_friction_ratio"] for c_ in laws)
     anyone_real = any(walks(real, c_, st) for c_ in laws for st in ("case-study", "orbit"))
-    variants = [lab for lab in labels[7:]]
+    variants = [lab for lab in labels[7:] if lab != h["retuned"]["label"]]
     variant_text = "; ".join(
         f"{lab}: {min(find[(lab, c_, 'orbit')]['steps'] for c_ in laws)}–{max(find[(lab, c_, 'orbit')]['steps'] for c_ in laws)} "
         f"steps from the orbit, ended by " + ", ".join(sorted({_short(find[(lab, c_, 'orbit')]['reason']).split(' ')[0]
@@ -107,8 +116,7 @@ def render_hardware(h: dict, rel) -> str:
     draws = f"{h['draws']} draw{'s' if h['draws'] != 1 else ''}"
     return f"""## Under real-robot conditions
 
-The same laws with the default gains of case study I (every law's rate 200/s: IDA-PBC R1 = R2 = 200 I, [6] and the PD
-K_p = ω² M̄*, K_d = 2ω M̄*, IO-lin K_p = 200² I, K_d = 400 I), on a robot with RABBIT's motor limit
+The same laws with the default gains of case study I (every law's tuning rate {h['rate']:g}/s; {'; '.join(f"{k}: {v}" for k, v in h['gains'].items())}), on a robot with RABBIT's motor limit
 (|u_i| ≤ {c['torque_limit']:g} N m), the friction cone μ = {c['mu']:g} enforced (checked at every control instant
 and found between them by root-finding), 14-bit encoders on every angle ({c['encoder_resolution']:.3g} rad), the
 controller {c['delay_samples']} sample late and the velocity a backward difference of the readings
@@ -148,7 +156,12 @@ Every law walks from {safe_text}: that start, or the orbit, is one a real RABBIT
 |---|---|---|---|
 {cs2_rows}
 
-**Monte-Carlo success rate from the orbit**, {draws} per δ, ideal → real:
+**What it takes.** {retuned['label']}: the real robot with the encoders on the motors (50× finer through
+the gear, {retuned['conditions']['encoder_resolution']:.3g} rad at the joint), the velocity filtered at
+{retuned['conditions']['velocity_cutoff'] / (2 * 3.141592653589793):.0f} Hz and every law's rate {retuned['rate']:g}/s (the last rows of
+the tables above, and the third set below).
+
+**Monte-Carlo success rate from the orbit**, {draws} per δ, {' → '.join(rates)}:
 
 | δ | {' | '.join(mc_laws)} |
 |---|{'---|' * len(mc_laws)}
@@ -160,7 +173,7 @@ Every law walks from {safe_text}: that start, or the orbit, is one a real RABBIT
 {'survives' if claim1 else 'does not survive'} from the case-study start. Claim II (IDA-PBC robust to 40 % model
 error, [6] not): from the orbit IDA-PBC {'walks' if ida40['status'] == 'completed' else 'falls'} ({_cell(ida40)}) and [6]
 {'walks' if pbc40['status'] == 'completed' else 'falls'} ({_cell(pbc40)}). {('No law walks under all the conditions, so here the '
-'sensors and the gains decide, not the control law.') if not anyone_real else ''}
+'sensors and the gains decide, not the control law.') if not anyone_real else ''} {retuned_claim}
 """
 
 
