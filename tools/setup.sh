@@ -30,5 +30,5 @@ fi
   "numpy>=1.22" cmake ninja 2>&1 \
   | grep -v '^WARNING: Location' || true
 echo "setup: building and installing bipedpbc into .venv (C++ core and FMU, about two minutes)"
-.venv/bin/python -m pip install -q --no-build-isolation ".[test]" 2>&1 | grep -v '^WARNING: Location' || true
+.venv/bin/python -m pip install -q --no-build-isolation ".[test,mujoco]" 2>&1 | grep -v '^WARNING: Location' || true
 .venv/bin/python -c 'import bipedpbc; print("setup: bipedpbc", bipedpbc.__version__, "ready")'

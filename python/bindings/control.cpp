@@ -232,6 +232,7 @@ void bind_control(py::module_& m) {
       .def_readwrite("torque_limit", &ActuatorOptions::torque_limit, "N m on every joint (RABBIT: 150); 0 = none")
       .def_readwrite("rate_limit", &ActuatorOptions::rate_limit, "N m/s on every joint; 0 = none")
       .def_readwrite("time_constant", &ActuatorOptions::time_constant, "s, first-order motor lag; 0 = none")
+      .def("any", &ActuatorOptions::any, "whether some switch is on")
       .def("validate", &ActuatorOptions::validate, "Raise bipedpbc.Error naming the bad option.");
 
   py::class_<SensingOptions>(m, "SensingOptions", "The sensors: encoders, noise, delay, velocity estimate (0 = off).")
@@ -247,6 +248,7 @@ void bind_control(py::module_& m) {
                     "'exact', 'difference' or 'filtered'")
       .def_readwrite("velocity_cutoff", &SensingOptions::velocity_cutoff,
                      "rad/s, corner of the filtered difference (default 2 pi 100 Hz)")
+      .def("any", &SensingOptions::any, "whether some switch is on")
       .def("validate", &SensingOptions::validate, "Raise bipedpbc.Error naming the bad option.");
 
   py::class_<Sensor::Reading>(m, "SensorReading", "What reaches the controller: q, dq and the labelling they were read in.")

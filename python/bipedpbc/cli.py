@@ -10,7 +10,7 @@ import numpy as np
 
 from . import __version__
 from ._core import Error, Model, Parameters, SimulationOptions
-from .simulation import CONTROLLERS, REGISTRY
+from .simulation import CONTROLLERS, REGISTRY, SIMULATORS
 
 _DEFAULTS = SimulationOptions()  # the library's simulation defaults, shown in --help
 
@@ -96,7 +96,7 @@ def cmd_simulate(args) -> int:
     controller = make_controller(args.controller, controller_model, gait)
     x0 = orbit_state(plant, gait) if args.start == "orbit" else off_orbit_state(plant, gait)
     result = simulate(controller, *x0, plant=plant, steps=args.steps, control_period=args.control_period,
-                      **hardware_conditions(args))
+                      simulator=args.simulator, **hardware_conditions(args))
     out = result.save(args.out)
     if not args.no_figures:
         case_study_figures(result, controller, plant, out)
@@ -183,6 +183,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--control-period", type=float, default=_DEFAULTS.control_period,
                    help=f"zero-order hold [s]; 0 = continuous (default {_DEFAULTS.control_period})")
     p.add_argument("--gait", metavar="FILE", help="gait file (default: the shipped RABBIT gait)")
+    p.add_argument("--simulator", choices=SIMULATORS, default=SIMULATORS[0],
+                   help="rigid impacts (the library's CVODE simulator) or MuJoCo's soft contact, which needs "
+                        "pip install 'bipedpbc[mujoco]' (docs/mujoco.md; default rigid)")
     p.add_argument("--start", choices=["case-study", "orbit"], default="case-study",
                    help="the case studies' off-orbit start, or the gait's own post-impact state, a start a "
                         "real robot could make (docs/hardware.md; default case-study)")
@@ -207,7 +210,7 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (Error, ValueError, OSError) as e:
+    except (Error, ValueError, OSError, ImportError) as e:
         print(f"bipedpbc {args.command}: error: {e}", file=sys.stderr)
         return 2
 

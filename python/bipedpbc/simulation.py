@@ -20,6 +20,11 @@ from ._core import (CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, DEFAULT_RATE
 #: The built-in laws, in the registry's order: name, summary, gain names, what the tuning rate sets.
 REGISTRY: List[dict] = _core.controller_registry()
 CONTROLLERS = tuple(spec["name"] for spec in REGISTRY)
+SIMULATORS = ("rigid", "mujoco")
+# Per step in summary.json; the MuJoCo plant adds the soft contact's peak stance force (N), the
+# stance foot's slip (m) and the time both feet were off the ground (s).
+STEP_KEYS = ("index", "period", "length", "lyapunov_at_impact", "lyapunov_before_impact", "t_impact", "impulse",
+             "liftoff_velocity", "peak_stance_force", "stance_slip", "airborne")
 _DEFAULTS = SimulationOptions()
 _ACT, _SENSE = _DEFAULTS.actuators, _DEFAULTS.sensing
 
@@ -64,8 +69,7 @@ class SimulationResult:
             "steps_completed": len(self.steps),
             "peak_torque": self.peak_torque, "peak_friction_ratio": self.peak_friction_ratio,
             "saturated_fraction": self.saturated_fraction,
-            "steps": [{k: s[k] for k in ("index", "period", "length", "lyapunov_at_impact", "lyapunov_before_impact",
-                                        "t_impact", "impulse", "liftoff_velocity")} for s in self.steps],
+            "steps": [{k: s[k] for k in STEP_KEYS if k in s} for s in self.steps],
             "solver": {"flag": self.solver_flag, "steps": self.solver_steps, "rhs_evaluations": self.rhs_evaluations,
                        "restarts": self.solver_restarts, "wall_time_s": self.wall_time},
             "settings": self.settings,
@@ -91,7 +95,8 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
              motor_time_constant: float = _ACT.time_constant, mu: Optional[float] = None,
              encoder_resolution: float = _SENSE.encoder_resolution, noise_std: float = _SENSE.noise_std,
              noise_seed: int = _SENSE.noise_seed, delay_samples: int = _SENSE.delay_samples,
-             velocity: str = _SENSE.velocity, velocity_cutoff: float = _SENSE.velocity_cutoff) -> SimulationResult:
+             velocity: str = _SENSE.velocity, velocity_cutoff: float = _SENSE.velocity_cutoff,
+             simulator: str = "rigid", contact=None) -> SimulationResult:
     """Simulates the closed loop for `steps` steps. The plant defaults to the gait's own robot
     (nominal); the controller keeps its own model. (q0, dq0) default to the off-orbit initial
     condition of the case studies. control_period = 0 means continuous control. With
@@ -105,7 +110,13 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
     torque_limit (N m), rate_limit (N m/s) and motor_time_constant (s); mu enforces the friction
     cone with that coefficient (as enforce_friction=True, friction=mu); the sensors'
     encoder_resolution (rad), noise_std (rad, seeded by noise_seed), delay_samples and the
-    velocity the controller sees ("exact", "difference" or "filtered" at velocity_cutoff rad/s)."""
+    velocity the controller sees ("exact", "difference" or "filtered" at velocity_cutoff rad/s).
+
+    simulator="mujoco" runs the same closed loop on MuJoCo's soft contact instead of the rigid
+    impacts (docs/mujoco.md; `contact` a bipedpbc.mujoco_plant.MujocoContact, default the
+    measured closest to the rigid model)."""
+    if simulator not in SIMULATORS:
+        raise ValueError(f"simulator must be one of {', '.join(SIMULATORS)}, got {simulator!r}")
     gait = controller.gait
     plant = plant or Model(gait.parameters)
     if q0 is None or dq0 is None:
@@ -123,6 +134,20 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
     act.torque_limit, act.rate_limit, act.time_constant = torque_limit, rate_limit, motor_time_constant
     sense.encoder_resolution, sense.noise_std, sense.noise_seed = encoder_resolution, noise_std, noise_seed
     sense.delay_samples, sense.velocity, sense.velocity_cutoff = delay_samples, velocity, velocity_cutoff
+    settings = {"simulator": simulator, "steps": steps, "control_period": control_period, "rtol": rtol, "atol": atol,
+                "enforce_friction": opt.enforce_friction, "friction": opt.friction,
+                "unilateral_contact": unilateral_contact, "restart_at_samples": restart_at_samples,
+                "torque_limit": torque_limit, "rate_limit": rate_limit, "motor_time_constant": motor_time_constant,
+                "encoder_resolution": encoder_resolution, "noise_std": noise_std, "noise_seed": noise_seed,
+                "delay_samples": delay_samples, "velocity": velocity, "velocity_cutoff": velocity_cutoff,
+                "q0": np.asarray(q0, float).tolist(), "dq0": np.asarray(dq0, float).tolist()}
+    if simulator == "mujoco":
+        opt.validate()
+        from .mujoco_plant import MujocoContact, simulate_mujoco
+        run = simulate_mujoco(controller, q0, dq0, plant, steps=steps, control_period=control_period,
+                              contact=contact or MujocoContact(), record=record, options=opt)
+        settings["contact"] = run.pop("contact")
+        return SimulationResult(controller=controller.name, settings=settings, **run)
     sim = Simulator(plant, controller, opt)
     sim.reset(q0, dq0)
     started = time.perf_counter()
@@ -142,10 +167,4 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
         rhs_evaluations=sim.rhs_evaluations, solver_restarts=sim.solver_restarts, wall_time=wall,
         peak_torque=sim.stats.peak_torque, peak_friction_ratio=sim.stats.peak_friction_ratio,
         saturated_fraction=sim.stats.saturated_fraction,
-        settings={"steps": steps, "control_period": control_period, "rtol": rtol, "atol": atol,
-                  "enforce_friction": opt.enforce_friction, "friction": opt.friction,
-                  "unilateral_contact": unilateral_contact, "restart_at_samples": restart_at_samples,
-                  "torque_limit": torque_limit, "rate_limit": rate_limit, "motor_time_constant": motor_time_constant,
-                  "encoder_resolution": encoder_resolution, "noise_std": noise_std, "noise_seed": noise_seed,
-                  "delay_samples": delay_samples, "velocity": velocity, "velocity_cutoff": velocity_cutoff,
-                  "q0": np.asarray(q0, float).tolist(), "dq0": np.asarray(dq0, float).tolist()})
+        settings=settings)
