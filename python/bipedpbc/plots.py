@@ -316,6 +316,36 @@ def ideal_vs_real_figure(rates: Dict[str, dict], path: Path, title: str) -> Path
     return _save(fig, Path(path))
 
 
+def rigid_vs_soft_figure(walks: Sequence[dict], gait, path: Path) -> Path:
+    """Step periods and lengths on the rigid simulator (solid) and on MuJoCo (dashed), per law,
+    from each start (contact_study's walks)."""
+    plt = _pyplot()
+    starts = list(dict.fromkeys(w["start"] for w in walks))
+    laws = list(dict.fromkeys(w["controller"] for w in walks))
+    fig, axes = plt.subplots(len(starts), 2, figsize=(9, 3.2 * len(starts)), sharex=True, squeeze=False)
+    colors = dict(zip(laws, ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple")))
+    for row, start in zip(axes, starts):
+        for w in walks:
+            if w["start"] != start:
+                continue
+            style = "-o" if w["simulator"] == "rigid" else "--s"
+            k = np.arange(1, len(w["periods"]) + 1)
+            row[0].plot(k, w["periods"], style, color=colors[w["controller"]], ms=3,
+                        label=f"{w['controller']}, {w['simulator']}")
+            row[1].plot(k, w["lengths"], style, color=colors[w["controller"]], ms=3)
+        row[0].axhline(gait.period, color="k", lw=0.8)
+        row[1].axhline(gait.step_length, color="k", lw=0.8)
+        row[0].set_ylabel(f"from the {start}\nperiod T [s]")
+        row[1].set_ylabel("length S [m]")
+        for ax in row:
+            ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("step")
+    axes[0][0].legend(fontsize=7, ncol=2)
+    fig.suptitle("Rigid impacts (solid) against MuJoCo's soft contact (dashed)", fontsize=10)
+    return _save(fig, Path(path))
+
+
 def gain_map_figure(rates: dict, controller: str, path: Path, gain_label: str = "R1 = R2 = r") -> Path:
     """Success rate over (gain, uncertainty) for one controller, as a heat map."""
     plt = _pyplot()

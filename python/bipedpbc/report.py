@@ -5,6 +5,10 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import numpy as np
+
+from .contact_study import AFTER_IMPACT
+
 
 def _cs2_row(cs2, name, fraction):
     """Case study II's row of controller `name` at `fraction`, or None if not run."""
@@ -177,6 +181,67 @@ error, [6] not): from the orbit IDA-PBC {'walks' if ida40['status'] == 'complete
 """
 
 
+def render_contact(c: dict, rel) -> str:
+    """The section 'Rigid against soft contact' from contact_study's numbers."""
+    if not c.get("available"):
+        return ("## Rigid against soft contact\n\nNot run: the `mujoco` package is not installed "
+                "(`pip install 'bipedpbc[mujoco]'`, docs/mujoco.md).\n")
+    walks = {(w["controller"], w["start"], w["simulator"]): w for w in c["walks"]}
+    laws = list(dict.fromkeys(w["controller"] for w in c["walks"]))
+
+    def last(w, key):
+        v = w[key][-5:]
+        return f"{np.mean(v):.4f}" if v else "–"
+
+    def cell(w):
+        if w["status"] != "completed":
+            return f"{w['status']} after {len(w['periods'])} steps"
+        return f"T {last(w, 'periods')} s, S {last(w, 'lengths')} m"
+
+    rows = []
+    for start in ("orbit", "case-study"):
+        for law in laws:
+            r, m = walks[(law, start, "rigid")], walks[(law, start, "mujoco")]
+            rows.append(f"| {start} | {law} | {cell(r)} | {cell(m)} | {max(r['peak_torque_after_impacts'][1:], default=0):.0f} / "
+                        f"{max(m['peak_torque_after_impacts'][1:], default=0):.0f} | {1000 * max(m['slip'], default=0):.1f} | "
+                        f"{1000 * max(m['airborne'], default=0):.0f} |")
+    per_step = []
+    for law in laws:
+        r, m = walks[(law, "orbit", "rigid")], walks[(law, "orbit", "mujoco")]
+        per_step.append(f"| {law} | " + " | ".join(f"{a:.3f} / {b:.3f}" for a, b in zip(r["periods"][:6], m["periods"][:6])) + " |")
+    soft = "\n".join(
+        f"| {w['controller']} | {1000 * w['time_constant']:g} ms | {cell(w)} | {max(w['peak_torque_after_impacts'][1:], default=0):.0f} |"
+        for w in c["softness"])
+    n = min(6, c["steps"])
+    return f"""## Rigid against soft contact
+
+The same laws, gains and starts on MuJoCo (docs/mujoco.md: the MJCF generated from the robot's parameters,
+joint sensors at every control instant, the same 1 ms hold, touchdown from the contact force), with its
+default contact (solref time constant {1000 * c['default_time_constant']:g} ms, the measured closest to the rigid
+model), {c['steps']} steps. T and S: mean of the last 5 steps (the gait: see above); the torque peak is the
+largest |u_i| in the {1000 * AFTER_IMPACT:g} ms after an impact, first impact excluded (rigid / MuJoCo);
+slip and airborne: the worst step on MuJoCo.
+
+| start | law | rigid | MuJoCo | torque after impacts [N m] | stance slip [mm] | both feet off the ground [ms] |
+|---|---|---|---|---|---|---|
+{chr(10).join(rows)}
+
+Step periods from the orbit, step by step (rigid / MuJoCo, the first {n}):
+
+| law | {' | '.join(str(k + 1) for k in range(n))} |
+|---|{'---|' * n}
+{chr(10).join(per_step)}
+
+**How the walk moves with the contact's softness** (from the orbit; the time constant of solref, damping 1):
+
+| law | time constant | walk | torque after impacts [N m] |
+|---|---|---|---|
+{soft}
+
+![rigid against soft]({rel(c['figure'])})
+"""
+
+
 def render(s: dict, spec, files: dict, out: Path) -> str:
     """report.md from the summary (the content of summary.json), the success-rate sweep's
     SweepSpec and the files written ({label: path} under out)."""
@@ -268,6 +333,7 @@ Table: `{rel(files['sweep table'])}`.
 ![gain map]({rel(files['gain map plot'])})
 
 {render_hardware(s['real_robot'], rel) if 'real_robot' in s else ''}
+{render_contact(s['soft_contact'], rel) if 'soft_contact' in s else ''}
 ## Full-order stability (Poincaré map, continuous control)
 
 | controller | spectral radius |

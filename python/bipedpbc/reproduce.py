@@ -10,6 +10,7 @@ from typing import Callable, Optional
 from ._core import Gait, Model, ZeroDynamics
 from .case_studies import case_study_1, case_study_2
 from .gait_design import verify_gait
+from .contact_study import contact_study
 from .hardware_study import hardware_study
 from .plots import gait_figures, gain_map_figure, success_rate_figure, walking_animation
 from .report import render
@@ -27,30 +28,32 @@ def reproduce(out: Path, quick: bool = False, scheduler: Optional[str] = None, w
     model = Model(gait.parameters)
     files = {}
 
-    say("[1/7] gait analysis")
+    say("[1/8] gait analysis")
     checks = verify_gait(model, gait)
     hzd = ZeroDynamics(model, gait, 64).analysis
     for k, p in gait_figures(model, gait, out / "gait").items():
         files[f"gait {k}"] = p
 
-    say("[2/7] case study I (nominal model)")
+    say("[2/8] case study I (nominal model)")
     cs1 = case_study_1(out / "case_study_1", gait, poincare=True, say=say)
 
-    say("[3/7] case study II (controller model uncertainty)")
+    say("[3/8] case study II (controller model uncertainty)")
     cs2_runs = dict(fractions=(0.3, 0.4) if quick else (0.1, 0.2, 0.3, 0.4), beyond=not quick, say=say)
     cs2 = case_study_2(out / "case_study_2", gait, **cs2_runs)
     cs2_paper = case_study_2(out / "case_study_2", gait, unilateral_contact=False, figure_prefix="no_contact_check_",
                              **cs2_runs)
 
-    say("[4/7] Monte-Carlo sweeps on Dask")
+    say("[4/8] Monte-Carlo sweeps on Dask")
     spec = SweepSpec(fractions=(0.0, 0.3) if quick else (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6), draws=2 if quick else 10)
     gspec = SweepSpec(controllers=("ida-pbc",), fractions=(0.0, 0.4) if quick else (0.0, 0.2, 0.4, 0.6),
                       draws=1 if quick else 4, gains=(100.0, 200.0) if quick else (50.0, 100.0, 200.0, 400.0))
     with cluster(scheduler, workers) as client:  # one cluster for every sweep
         rows = sweep(spec, client=client)
         grows = sweep(gspec, client=client)
-        say("[5/7] under real-robot conditions")
+        say("[5/8] under real-robot conditions")
         real_robot = hardware_study(out / "real_robot", gait, client, quick=quick, say=say)
+        say("[6/8] rigid against soft contact (MuJoCo)")
+        soft_contact = contact_study(out / "soft_contact", gait, client, quick=quick, say=say)
     sweeps = out / "sweeps"
     files["sweep table"] = save_table(rows, sweeps / "success_rate.csv")
     files["gain map table"] = save_table(grows, sweeps / "gain_map.csv")
@@ -59,17 +62,17 @@ def reproduce(out: Path, quick: bool = False, scheduler: Optional[str] = None, w
                                               f"Success rate, {spec.draws} draws per δ ({spec.distribution})")
     files["gain map plot"] = gain_map_figure(grates, "ida-pbc", sweeps / "gain_map.png")
 
-    say("[6/7] walking animation")
+    say("[7/8] walking animation")
     result = simulate(make_controller("ida-pbc", model, gait), steps=4 if quick else 8)
     files["animation"] = walking_animation(result, model, out / "walking.gif", fps=10 if quick else 20,
                                            seconds=1.0 if quick else 4.0)
 
-    say("[7/7] report")
+    say("[8/8] report")
     summary = {"gait": {"checks": checks, "delta2": hzd.delta2, "period": hzd.period, "step_length": hzd.step_length},
                "case_study_1": cs1, "case_study_2": cs2, "case_study_2_without_contact_check": cs2_paper,
                "sweep": {"rates": {f"{c}|{g}|{f}": v for (c, g, f), v in rates.items()}},
                "gain_map": {"rates": {f"{c}|{g}|{f}": v for (c, g, f), v in grates.items()}},
-               "real_robot": real_robot,
+               "real_robot": real_robot, "soft_contact": soft_contact,
                "quick": quick, "seconds": time.perf_counter() - started}
     (out / "summary.json").write_text(json.dumps(summary, indent=1, default=float) + "\n")
     report = out / "report.md"

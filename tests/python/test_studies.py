@@ -206,3 +206,19 @@ def test_run_case_takes_real_robot_conditions_and_a_start():
         run_case("ida-pbc", 0.0, 0, start="standing")
     with pytest.raises(bp.Error, match="delay_samples"):
         run_case("ida-pbc", 0.0, 0, conditions={"delay_samples": 99})
+
+
+def test_reproduce_soft_contact_section_comes_from_the_run(quick):
+    out, report = quick
+    text = report.read_text()
+    soft = json.loads((out / "summary.json").read_text())["soft_contact"]
+    if not soft["available"]:
+        assert "Not run: the `mujoco` package is not installed" in text
+        return
+    section = text[text.index("## Rigid against soft contact"):text.index("## Full-order stability")]
+    assert (out / "soft_contact" / "rigid_vs_soft.png").stat().st_size > 1000
+    for w in soft["walks"]:
+        if w["simulator"] == "mujoco" and w["status"] == "completed":
+            assert f"T {np.mean(w['periods'][-5:]):.4f} s, S {np.mean(w['lengths'][-5:]):.4f} m" in section
+    for w in soft["softness"]:
+        assert f"| {w['controller']} | {1000 * w['time_constant']:g} ms |" in section
