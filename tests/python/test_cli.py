@@ -59,3 +59,12 @@ def test_simulate_with_real_robot_conditions_records_them(tmp_path):
 def test_simulate_refuses_bad_conditions_in_one_line(tmp_path, flags, words):
     r = run("simulate", *flags, "--no-figures", "--out", str(tmp_path / "x"), check=False)
     assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr
+
+
+def test_simulate_on_mujoco(tmp_path):
+    pytest.importorskip("mujoco", reason="the MuJoCo plant needs: pip install 'bipedpbc[mujoco]'")
+    out = tmp_path / "soft"
+    run("simulate", "--simulator", "mujoco", "--start", "orbit", "--steps", "2", "--no-figures", "--out", str(out))
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "completed" and summary["settings"]["simulator"] == "mujoco"
+    assert "stance_slip" in summary["steps"][0] and summary["settings"]["contact"]["timestep"] == 2.5e-4
