@@ -132,6 +132,10 @@ Gait make_invariant_gait(const Model& model, const FreeCoefficients& free) {
 }
 
 Gait Gait::from_json(const std::string& text) {
+  return detail::read_document("gait file", [&] { return read_gait(text); });
+}
+
+Gait Gait::read_gait(const std::string& text) {
   const json j = detail::parse_document(text, "gait file", kFormat, kFormatVersion);
   for (const auto& item : j.items()) {
     static const char* known[] = {"format", "version", "description", "alpha", "theta_plus",
@@ -155,7 +159,12 @@ Gait Gait::from_json(const std::string& text) {
   g.theta_minus = number(j, "theta_minus");
   g.period = number(j, "period");
   g.step_length = number(j, "step_length");
+  if (j.contains("description") && !j["description"].is_string())
+    throw Error("gait file: \"description\" must be a string");
   g.description = j.value("description", std::string());
+  if (!j.contains("parameters") || !j["parameters"].is_object())
+    throw Error("gait file: \"parameters\" (the robot model) must be an object");
+  if (j.contains("design") && !j["design"].is_object()) throw Error("gait file: \"design\" must be an object");
   if (!j.contains("parameters")) throw Error("gait file: \"parameters\" (the robot model) is missing");
   g.parameters = Parameters::from_json(j["parameters"].dump());
   if (j.contains("design")) g.design_json = j["design"].dump();

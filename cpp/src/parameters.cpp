@@ -109,12 +109,22 @@ void Parameters::validate() const {
   if (!std::isfinite(gear_ratio) || gear_ratio <= 0)
     throw Error("parameter rotor.gear_ratio must be a positive number, got " +
                 std::to_string(gear_ratio));
+  // The joints see rotor.inertia * gear_ratio^2: it must be a number the mass matrix can hold.
+  const double reflected = rotor_inertia * gear_ratio * gear_ratio;
+  if (!std::isfinite(reflected) || reflected > 1e6)
+    throw Error("parameter rotor: the reflected inertia rotor.inertia * gear_ratio^2 = " + std::to_string(reflected) +
+                " kg m^2 is not a plausible value (at most 1e6)");
 }
 
 Parameters Parameters::from_json(const std::string& text) {
+  return detail::read_document("parameter file", [&] { return read_parameters(text); });
+}
+
+Parameters Parameters::read_parameters(const std::string& text) {
   const json j = detail::parse_document(text, "parameter file", kFormat, kFormatVersion);
   Parameters p;
   for (const auto& [key, value] : j.items()) {
+    if (key == "description" && !value.is_string()) throw Error("parameter description must be a string");
     if (key == "format" || key == "version" || key == "description") continue;
     if (key == "torso") p.torso = read_link(value, "torso");
     else if (key == "femur") p.femur = read_link(value, "femur");

@@ -22,7 +22,7 @@ void SimulationOptions::validate() const {
   auto bad = [](const char* what) { throw Error(std::string("simulation option ") + what); };
   if (!std::isfinite(control_period) || control_period < 0) bad("control_period must be >= 0 (0: continuous)");
   if (!std::isfinite(output_period) || output_period <= 0) bad("output_period must be positive");
-  if (steps < 1) bad("steps must be at least 1");
+  if (steps < 1 || steps > kMaxSteps) bad(("steps must be 1 to " + std::to_string(kMaxSteps)).c_str());
   if (!(rtol > 0) || !(atol > 0)) bad("rtol and atol must be positive");
   if (!(max_step_factor > 1)) bad("max_step_factor must be greater than 1");
   if (!(backward_margin > 0)) bad("backward_margin must be positive");
@@ -123,6 +123,17 @@ Simulator::Simulator(const Model& plant, const Controller& controller, const Sim
       sensing_(options.sensing.any()),
       actuating_(options.actuators.any()),
       lag_(options.actuators.time_constant > 0) {
+  try {
+    controller.gait().check_against(plant);
+  } catch (const Error& e) {
+    throw Error(std::string("simulation: the gait does not fit the plant: ") + e.what());
+  }
+  if (opt_.record) {
+    const double bytes = static_cast<double>(record_capacity()) * kRecordBytesPerSample;
+    if (bytes > kMaxRecordBytes)
+      throw Error("simulation: recording " + std::to_string(opt_.steps) + " steps would take about " +
+                  std::to_string(static_cast<long>(bytes / 1e9)) + " GB; ask for fewer steps or record = false");
+  }
   const int falling[kRoots] = {-1, -1, -1, -1, -1, -1, -1, -1};
   if (solver_.set_root_direction(falling) != Status::kOk ||
       solver_.set_error_weights(&SimulatorCallbacks::weights) != Status::kOk)
@@ -150,14 +161,18 @@ void Simulator::reset(const VecQ& q0, const VecQ& dq0) {
   stats_ = RunStats{};
   traj_ = Trajectory{};
   if (opt_.record) {
-    const double horizon = opt_.steps * nominal_period_ * 1.5;
-    const size_t n = static_cast<size_t>(horizon / (opt_.control_period > 0 ? opt_.control_period : opt_.output_period)) +
-                     4 * opt_.steps + 16;
+    const size_t n = record_capacity();
     traj_.t.reserve(n); traj_.q.reserve(n); traj_.dq.reserve(n); traj_.u.reserve(n);
     traj_.step.reserve(n); traj_.lyapunov.reserve(n); traj_.hip_x.reserve(n);
   }
   need_reset_ = true;
   if (sample_control(Instant::kStart)) record();
+}
+
+size_t Simulator::record_capacity() const noexcept {
+  const double horizon = opt_.steps * nominal_period_ * 1.5;
+  return static_cast<size_t>(horizon / (opt_.control_period > 0 ? opt_.control_period : opt_.output_period)) +
+         4 * static_cast<size_t>(opt_.steps) + 16;
 }
 
 void Simulator::end(Outcome o, std::string reason) noexcept {

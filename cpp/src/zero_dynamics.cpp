@@ -27,7 +27,8 @@ double gauss(F&& f, double a, double b) {
 
 ZeroDynamics::ZeroDynamics(const Model& model, const Gait& gait, int panels) : model_(model), gait_(gait) {
   gait_.validate();
-  if (panels < 1) throw Error("ZeroDynamics: panels must be positive");
+  if (panels < 1 || panels > kMaxPanels)
+    throw Error("ZeroDynamics: panels must be 1 to " + std::to_string(kMaxPanels) + ", got " + std::to_string(panels));
   const double a = gait_.theta_plus, b = gait_.theta_minus;
   edges_.resize(panels + 1);
   w_edges_.assign(panels + 1, 0.0);

@@ -1,9 +1,13 @@
-// The FMI 2.0 co-simulation C API of BipedWalker.fmu. Every function checks its instance against
-// a registry of live instances (so NULL, foreign or freed pointers are refused, not
+// The FMI 2.0 co-simulation C API of BipedWalker.fmu. Every function looks its handle up in a
+// registry of live instances (so NULL, foreign, freed or stale handles are refused, never
 // dereferenced) and catches every exception: misuse becomes fmi2Error with a log message.
+#include <chrono>
+#include <cstdint>
 #include <cstring>
+#include <memory>
 #include <mutex>
-#include <unordered_set>
+#include <random>
+#include <unordered_map>
 
 #include "walker.hpp"
 
@@ -15,20 +19,43 @@ using bipedpbc::fmu::Walker;
 
 namespace {
 
-std::mutex& registry_mutex() {
-  static std::mutex m;
-  return m;
-}
-std::unordered_set<const void*>& registry() {
-  static std::unordered_set<const void*> live;
-  return live;
+// A handle is not the instance's address: the allocator hands a freed address to the next
+// instance, and a stale handle would then reach (and fmi2FreeInstance destroy) that one. Handles
+// are ids from a 64-bit counter that starts at a random value: never reused in the process, and
+// a foreign pointer or a guessed value is practically never live. (Against mistakes, not malice:
+// code in the process can corrupt anything anyway.)
+static_assert(sizeof(fmi2Component) >= sizeof(std::uint64_t), "handles are 64-bit ids");
+struct Registry {
+  std::mutex mutex;
+  std::unordered_map<fmi2Component, Walker*> live;
+  std::uint64_t next = random_start();
+
+  static std::uint64_t random_start() noexcept {
+    try {
+      std::random_device rd;
+      return (std::uint64_t{rd()} << 32) ^ rd();
+    } catch (...) {  // no entropy source: the clock still differs between processes
+      return static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
+    }
+  }
+};
+Registry& registry() {
+  static Registry r;
+  return r;
 }
 
-Walker* lookup(fmi2Component c) noexcept {
+// The live instance of handle c, or nullptr; with erase, it is also unregistered (the caller
+// then owns it).
+Walker* lookup(fmi2Component c, bool erase = false) noexcept {
   if (!c) return nullptr;
   try {
-    std::lock_guard<std::mutex> lock(registry_mutex());
-    return registry().count(c) ? static_cast<Walker*>(c) : nullptr;
+    Registry& r = registry();
+    std::lock_guard<std::mutex> lock(r.mutex);
+    const auto it = r.live.find(c);
+    if (it == r.live.end()) return nullptr;
+    Walker* w = it->second;
+    if (erase) r.live.erase(it);
+    return w;
   } catch (...) {
     return nullptr;
   }
@@ -82,16 +109,16 @@ FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
     if (!fmuGUID || std::strcmp(fmuGUID, BIPEDPBC_FMU_GUID) != 0)
       return fail("the GUID does not match this FMU's ", BIPEDPBC_FMU_GUID);
     if (!fmuResourceLocation) return fail("fmuResourceLocation is NULL");
-    auto* w = new Walker(name, *functions, loggingOn != fmi2False,
-                         bipedpbc::fmu::path_from_file_uri(fmuResourceLocation));
-    try {
-      std::lock_guard<std::mutex> lock(registry_mutex());
-      registry().insert(w);
-    } catch (...) {
-      delete w;
-      throw;
-    }
-    return w;
+    auto w = std::make_unique<Walker>(name, *functions, loggingOn != fmi2False,
+                                      bipedpbc::fmu::path_from_file_uri(fmuResourceLocation));
+    Registry& r = registry();
+    std::lock_guard<std::mutex> lock(r.mutex);
+    fmi2Component handle;
+    do handle = reinterpret_cast<fmi2Component>(static_cast<std::uintptr_t>(++r.next));
+    while (!handle);  // 0 would be NULL, the failure value
+    r.live.emplace(handle, w.get());  // if this throws, w still owns the instance
+    w.release();
+    return handle;
   } catch (const std::exception& e) {
     return fail(e.what());
   } catch (...) {
@@ -99,17 +126,7 @@ FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
   }
 }
 
-FMI2_Export void fmi2FreeInstance(fmi2Component c) {
-  Walker* w = lookup(c);
-  if (!w) return;
-  try {
-    std::lock_guard<std::mutex> lock(registry_mutex());
-    registry().erase(c);
-  } catch (...) {
-    return;  // keep it registered rather than leave a dangling entry
-  }
-  delete w;
-}
+FMI2_Export void fmi2FreeInstance(fmi2Component c) { delete lookup(c, /*erase=*/true); }
 
 FMI2_Export fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                            const fmi2String categories[]) {

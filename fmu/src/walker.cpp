@@ -20,6 +20,11 @@ namespace {
 // Communication points closer than this (relative to max(1, |t|)) are the same instant: the
 // importer's sum t + h and our sample instants k * period differ in the last bits.
 constexpr double kTimeTolerance = 1e-9;
+// fmi2SetupExperiment's tolerance (CVODE's rtol = atol). CVODE gives up ("too much accuracy
+// requested") once unit round-off times the weighted state norm exceeds 1; with rtol = atol
+// that product is below 2.2e-16 / tolerance, so 1e-15 keeps it under 1/4 (1e-16 fails within
+// 2 ms). Above 1e-2 it is no simulation any more.
+constexpr double kMinTolerance = 1e-15, kMaxTolerance = 1e-2;
 constexpr int kMaxStepsLimit = 100000;  // the simulator reserves one record per step up front
 
 const char* to_string(Walker::Mode m) {
@@ -38,6 +43,24 @@ std::string num(double x) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", x);
   return buf;
+}
+
+double time_tolerance(double t) { return kTimeTolerance * std::max(1.0, std::abs(t)); }
+
+// The instants do_step snaps step ends to: the control instants, or the output grid under
+// continuous control.
+double sample_grid(const SimulationOptions& opt) {
+  return opt.control_period > 0 ? opt.control_period : opt.output_period;
+}
+
+// Times within time_tolerance(t) are one instant, so once it reaches half the grid two control
+// instants are one and hold intervals would merge (at 1e17 even t + 1 ms == t): refuse such
+// times rather than run a different sampling than bp.simulate's.
+void check_resolution(double t, double start, double grid) {
+  if (time_tolerance(t) < grid / 2) return;
+  throw Error("time " + num(t) + " s (startTime " + num(start) + " s) is too large for the sample grid of " +
+              num(grid) + " s: communication points are resolved to 1e-9 max(1, |t|), which must stay below " +
+              "half the grid, so |t| < " + num(grid / 2 / kTimeTolerance) + " s");
 }
 
 // Per base type: value reference -> variable.
@@ -211,8 +234,9 @@ fmi2Status Walker::setup_experiment(bool tolerance_defined, double tolerance, do
                                     double stop) {
   require("fmi2SetupExperiment", {Mode::kInstantiated});
   if (!std::isfinite(start)) throw Error("fmi2SetupExperiment: startTime is not finite");
-  if (tolerance_defined && !(std::isfinite(tolerance) && tolerance > 0))
-    throw Error("fmi2SetupExperiment: tolerance must be positive, got " + num(tolerance));
+  if (tolerance_defined && !(tolerance >= kMinTolerance && tolerance <= kMaxTolerance))  // NaN too
+    throw Error("fmi2SetupExperiment: tolerance " + num(tolerance) + " is outside [" + num(kMinTolerance) + ", " +
+                num(kMaxTolerance) + "] (CVODE's rtol = atol)");
   if (stop_defined && !(std::isfinite(stop) && stop >= start))
     throw Error("fmi2SetupExperiment: stopTime must be >= startTime, got " + num(stop));
   start_time_ = start;
@@ -277,6 +301,7 @@ void Walker::build() {
   opt.sensing.velocity_cutoff = real_[kVelocityCutoff];
   if (real_[kMu] < 0) throw Error("mu must be >= 0 (0: friction not enforced), got " + num(real_[kMu]));
   run->sim = std::make_unique<Simulator>(run->plant, *run->controller, opt);
+  check_resolution(start_time_, start_time_, sample_grid(opt));
   VecU q_offset;
   for (int i = 0; i < kActuated; ++i) q_offset[i] = real_[kQOffset + i];
   const State start = off_orbit_state(run->plant, gait_, q_offset, real_[kVelocityScale]);
@@ -334,17 +359,23 @@ fmi2Status Walker::do_step(double t, double h) {
   if (!(h > 0)) throw Error("fmi2DoStep: communicationStepSize must be positive, got " + num(h));
   Simulator& sim = *run_->sim;
   const double now = start_time_ + sim.time();
-  const double tol = kTimeTolerance * std::max(1.0, std::abs(now));
+  const double tol = time_tolerance(now);
   if (std::abs(t - now) > tol)
     throw Error("fmi2DoStep: currentCommunicationPoint " + num(t) + " is not the FMU's time " + num(now));
   if (stop_defined_ && t + h > stop_time_ + tol)
     throw Error("fmi2DoStep: the step ends at " + num(t + h) + ", after stopTime " + num(stop_time_));
+  const double grid = sample_grid(sim.options());
+  check_resolution(t + h, start_time_, grid);  // build() checked the start; a long run may outgrow it
   double target = t + h - start_time_;
   // Land exactly on a sample instant when the importer means one, so 1 ms steps reproduce the
   // library's own run bit for bit.
-  const double grid = sim.options().control_period > 0 ? sim.options().control_period : sim.options().output_period;
   const double k = std::round(target / grid);
   if (std::abs(target - k * grid) <= tol) target = k * grid;
+  // A step that t + h absorbs, or that ends within the tolerance of now, would return fmi2OK
+  // without time moving: the importer would believe in time the FMU never simulated.
+  if (!(t + h > t && target > sim.time()))
+    throw Error("fmi2DoStep: the step of " + num(h) + " s from t = " + num(t) + " s (startTime " + num(start_time_) +
+                " s) does not advance the FMU's time, resolved to " + num(tol) + " s there");
 
   VecU tau;
   for (int i = 0; i < kActuated; ++i) tau[i] = real_[kTau + i];

@@ -4,6 +4,11 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
 #include "bipedpbc/simulator.hpp"
 #include "bipedpbc/setup.hpp"
 #include "convert.hpp"
@@ -112,6 +117,58 @@ void bind_output_gain_law(py::module_& m, const char* name, const char* doc) {
       .def_property_readonly("Kd", &Law::Kd, "derivative gain Kd (4, 4), SPD");
 }
 
+/// A Simulator that refuses to be used by two threads at once: advance_to and run release the
+/// GIL, so without this a second thread could read or reset it mid-integration.
+struct GuardedSimulator : Simulator {
+  using Simulator::Simulator;
+  mutable std::atomic<bool> busy{false};
+};
+
+/// Holds a GuardedSimulator for one call; throws RuntimeError if another thread holds it.
+class Busy {
+ public:
+  explicit Busy(const GuardedSimulator& s) : s_(s) {
+    bool expected = false;
+    if (!s_.busy.compare_exchange_strong(expected, true))
+      throw std::runtime_error("Simulator: in use by another thread (one simulator serves one thread at a time)");
+  }
+  ~Busy() { s_.busy = false; }
+  Busy(const Busy&) = delete;
+  Busy& operator=(const Busy&) = delete;
+
+ private:
+  const GuardedSimulator& s_;
+};
+
+/// A read-only property of the simulator, guarded, returned by value.
+template <class R>
+auto getter(R (Simulator::*f)() const noexcept) {
+  return [f](const GuardedSimulator& s) -> std::decay_t<R> {
+    const Busy busy(s);
+    return (s.*f)();
+  };
+}
+
+/// advance_to in pieces of 50 control periods (stopping at a control instant changes nothing,
+/// tests/cpp/test_simulator.cpp), with the GIL released for each and Ctrl-C checked between.
+Outcome advance(GuardedSimulator& s, double t) {
+  const Busy busy(s);
+  const SimulationOptions& o = s.options();
+  const double piece = 50 * (o.control_period > 0 ? o.control_period : o.output_period);
+  Outcome out = s.outcome();
+  while (out == Outcome::kRunning && s.time() < t) {
+    const double k = std::floor(s.time() / piece + 1e-9) + 1;  // the next multiple of the piece
+    const double target = std::min(t, k * piece);
+    {
+      py::gil_scoped_release release;
+      out = s.advance_to(target);
+    }
+    rethrow_user_error(s.controller());
+    if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+  }
+  return out;
+}
+
 template <class Vec>
 py::array_t<double> rows(const std::vector<Vec>& v) {
   const py::ssize_t n = static_cast<py::ssize_t>(v.size()), m = Vec::RowsAtCompileTime;
@@ -171,6 +228,8 @@ void bind_control(py::module_& m) {
 
   // ---- the setup layer (setup.hpp) ----
   m.attr("DEFAULT_RATE") = kDefaultRate;
+  m.attr("MAX_STEPS") = kMaxSteps;
+  m.attr("MAX_DELAY_SAMPLES") = kMaxDelaySamples;
   m.attr("PBC_OMEGA") = kPbcOmega;
   const VecU q_offset = Eigen::Map<const VecU>(kCaseStudyQOffset);
   m.attr("CASE_STUDY_Q_OFFSET") = py::make_tuple(q_offset[0], q_offset[1], q_offset[2], q_offset[3]);
@@ -330,51 +389,44 @@ void bind_control(py::module_& m) {
       .def_readonly("q_plus", &StepRecord::q_plus, "configuration right after the impact, relabelled (5,), rad")
       .def_readonly("dq_plus", &StepRecord::dq_plus, "velocity right after the impact, relabelled (5,), rad/s");
 
-  py::class_<Simulator>(m, "Simulator", "Hybrid closed-loop simulation on CVODE (the controller must outlive it).")
+  py::class_<GuardedSimulator>(m, "Simulator",
+                               "Hybrid closed-loop simulation on CVODE (the controller must outlive it). One thread "
+                               "at a time: a call while another thread runs it raises RuntimeError.")
       .def(py::init<const Model&, const Controller&, const SimulationOptions&>(), "plant"_a, "controller"_a,
            py::arg_v("options", SimulationOptions{}, "SimulationOptions()"), py::keep_alive<1, 3>(),
            "A closed loop of `plant` (the true robot) and `controller` (with its own model).")
-      .def("reset", [](Simulator& s, py::handle q0, py::handle dq0) {
+      .def("reset", [](GuardedSimulator& s, py::handle q0, py::handle dq0) {
+             const Busy busy(s);
              s.reset(vec_q(q0, "q0"), vec_q(dq0, "dq0"));
              rethrow_user_error(s.controller());
            }, "q0"_a, "dq0"_a, "Starts at (q0, dq0) at t = 0, stance foot at world x = 0.")
-      .def("advance_to", [](Simulator& s, double t) {
-             Outcome o;
-             {
-               py::gil_scoped_release release;
-               o = s.advance_to(t);
-             }
-             rethrow_user_error(s.controller());
-             return o;
-           }, "t"_a, "Integrates until time t or until the run ends; returns the outcome so far.")
-      .def("run", [](Simulator& s) {
-             Outcome o;
-             {
-               py::gil_scoped_release release;
-               o = s.run();
-             }
-             rethrow_user_error(s.controller());
-             return o;
-           }, "Runs until the outcome is decided: options.steps impacts, a fall or a failure.")
-      .def("set_disturbance", [](Simulator& s, py::handle tau) { s.set_disturbance(py_convert::vec_u(tau, "tau")); },
-           "tau"_a, "Extra joint torques (4) added to the controller's, held until changed.")
-      .def_property_readonly("outcome", &Simulator::outcome, "the Outcome so far (running until decided)")
-      .def_property_readonly("reason", &Simulator::reason, "why the run ended, in words")
-      .def_property_readonly("solver_flag", &Simulator::solver_flag, "CVODE's flag when it failed, else 0")
-      .def_property_readonly("time", &Simulator::time, "simulation time t, s")
-      .def_property_readonly("q", &Simulator::q, "configuration now (5,), rad, in the current step's labelling")
-      .def_property_readonly("dq", &Simulator::dq, "velocity now (5,), rad/s")
-      .def_property_readonly("u", &Simulator::u, "the torque held now")
-      .def_property_readonly("control", &Simulator::control, "the controller's output at the last control instant")
-      .def_property_readonly("stats", &Simulator::stats, "peak torque and friction, saturation (RunStats)")
-      .def_property_readonly("stance_foot_x", &Simulator::stance_foot_x, "world x of the stance foot, m")
-      .def_property_readonly("steps_completed", &Simulator::steps_completed, "number of impacts so far")
-      .def_property_readonly("steps", &Simulator::steps, "a StepRecord for every completed step")
-      .def_property_readonly("solver_steps", &Simulator::solver_steps, "CVODE steps taken")
-      .def_property_readonly("rhs_evaluations", &Simulator::rhs_evaluations, "CVODE right-hand-side evaluations")
-      .def_property_readonly("solver_restarts", &Simulator::solver_restarts,
+      .def("advance_to", &advance, "t"_a,
+           "Integrates until time t or until the run ends; returns the outcome so far. Ctrl-C stops it at a "
+           "control instant (KeyboardInterrupt; the state so far stays readable).")
+      .def("run", [](GuardedSimulator& s) { return advance(s, std::numeric_limits<double>::infinity()); },
+           "Runs until the outcome is decided: options.steps impacts, a fall or a failure.")
+      .def("set_disturbance", [](GuardedSimulator& s, py::handle tau) {
+             const Busy busy(s);
+             s.set_disturbance(py_convert::vec_u(tau, "tau"));
+           }, "tau"_a, "Extra joint torques (4) added to the controller's, held until changed.")
+      .def_property_readonly("outcome", getter(&Simulator::outcome), "the Outcome so far (running until decided)")
+      .def_property_readonly("reason", getter(&Simulator::reason), "why the run ended, in words")
+      .def_property_readonly("solver_flag", getter(&Simulator::solver_flag), "CVODE's flag when it failed, else 0")
+      .def_property_readonly("time", getter(&Simulator::time), "simulation time t, s")
+      .def_property_readonly("q", getter(&Simulator::q), "configuration now (5,), rad, in the current step's labelling")
+      .def_property_readonly("dq", getter(&Simulator::dq), "velocity now (5,), rad/s")
+      .def_property_readonly("u", getter(&Simulator::u), "the torque held now")
+      .def_property_readonly("control", getter(&Simulator::control), "the controller's output at the last control instant")
+      .def_property_readonly("stats", getter(&Simulator::stats), "peak torque and friction, saturation (RunStats)")
+      .def_property_readonly("stance_foot_x", getter(&Simulator::stance_foot_x), "world x of the stance foot, m")
+      .def_property_readonly("steps_completed", getter(&Simulator::steps_completed), "number of impacts so far")
+      .def_property_readonly("steps", getter(&Simulator::steps), "a StepRecord for every completed step")
+      .def_property_readonly("solver_steps", getter(&Simulator::solver_steps), "CVODE steps taken")
+      .def_property_readonly("rhs_evaluations", getter(&Simulator::rhs_evaluations), "CVODE right-hand-side evaluations")
+      .def_property_readonly("solver_restarts", getter(&Simulator::solver_restarts),
                              "CVODE restarts: the start, impacts, disturbance changes, and samples that needed one")
-      .def("trajectory", [](const Simulator& s) {
+      .def("trajectory", [](const GuardedSimulator& s) {
+             const Busy busy(s);
              const Trajectory& tr = s.trajectory();
              py::dict d;
              d["t"] = py::array_t<double>(static_cast<py::ssize_t>(tr.t.size()), tr.t.data());

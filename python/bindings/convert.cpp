@@ -64,4 +64,21 @@ double scalar(const py::handle& obj, const char* name) {
   return v;
 }
 
+std::string text(const py::handle& obj, const char* name) {
+  if (py::isinstance<py::bytes>(obj)) return obj.cast<std::string>();
+  if (!py::isinstance<py::str>(obj)) throw py::type_error(std::string(name) + " must be str or bytes");
+  // str -> UTF-8; a str that cannot be encoded (lone surrogates) is refused by name.
+  PyObject* utf8 = PyUnicode_AsUTF8String(obj.ptr());
+  if (!utf8) {
+    PyErr_Clear();
+    throw py::value_error(std::string(name) + " is not valid text (it cannot be encoded as UTF-8)");
+  }
+  return py::reinterpret_steal<py::bytes>(utf8).cast<std::string>();
+}
+
+std::string path(const py::handle& obj) {
+  const py::object fs = py::module_::import("os").attr("fsencode")(obj);  // str, bytes or PathLike
+  return fs.cast<std::string>();
+}
+
 }  // namespace bipedpbc::py_convert

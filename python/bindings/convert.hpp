@@ -18,6 +18,11 @@ Eigen::MatrixXd matrix(const py::handle& obj, const char* name, int rows, int co
 /// Reads a finite float.
 double scalar(const py::handle& obj, const char* name);
 
+/// The text of a file given as str or bytes (bytes are passed through: the readers check them).
+std::string text(const py::handle& obj, const char* name);
+/// A path given as str, bytes or os.PathLike.
+std::string path(const py::handle& obj);
+
 inline VecQ vec_q(const py::handle& obj, const char* name) { return vector(obj, name, kDof); }
 inline VecU vec_u(const py::handle& obj, const char* name) { return vector(obj, name, kActuated); }
 

@@ -94,11 +94,11 @@ void bind_gait(py::module_& m) {
              const ManifoldPoint p = manifold_point(model ? **model : Model(g.parameters), g, theta);
              return py::make_tuple(p.q, p.dq, p.ddq);
            }, "theta"_a, "model"_a = py::none(), "(q, dq/dtheta, d2q/dtheta2) on the manifold")
-      .def_static("load", [](const py::object& path) { return Gait::load(py::str(path)); }, "path"_a,
+      .def_static("load", [](const py::object& path) { return Gait::load(py_convert::path(path)); }, "path"_a,
                   "Read a gait file (JSON, docs/files.md).")
-      .def_static("from_json", &Gait::from_json, "text"_a, "Parse the JSON text of a gait file (docs/files.md).")
+      .def_static("from_json", [](py::handle t) { return Gait::from_json(py_convert::text(t, "gait text")); }, "text"_a, "Parse the JSON text of a gait file (docs/files.md).")
       .def("to_json", &Gait::to_json, "The gait as the JSON text of a gait file.")
-      .def("save", [](const Gait& g, const py::object& path) { g.save(py::str(path)); }, "path"_a,
+      .def("save", [](const Gait& g, const py::object& path) { g.save(py_convert::path(path)); }, "path"_a,
            "Write a gait file (JSON, docs/files.md).")
       .def_static("from_free_coefficients", [](const Model& model, py::handle free) {
              return make_invariant_gait(model, py_convert::matrix(free, "free", 4, 5));

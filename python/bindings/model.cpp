@@ -59,10 +59,10 @@ void bind_model(py::module_& m) {
   py::class_<Parameters>(m, "Parameters", "Physical parameters of the five-link biped (RABBIT by default).")
       .def(py::init<>(), "RABBIT's parameters.")
       .def_static("rabbit", &Parameters::rabbit, "RABBIT's parameters (Chevallereau et al. 2003).")
-      .def_static("load", [](const py::object& path) { return Parameters::load(py::str(path)); }, "path"_a, "Read a parameter file (JSON, docs/files.md).")
-      .def_static("from_json", &Parameters::from_json, "text"_a, "Parse the JSON text of a parameter file (docs/files.md).")
+      .def_static("load", [](const py::object& path) { return Parameters::load(py_convert::path(path)); }, "path"_a, "Read a parameter file (JSON, docs/files.md).")
+      .def_static("from_json", [](py::handle t) { return Parameters::from_json(py_convert::text(t, "parameter text")); }, "text"_a, "Parse the JSON text of a parameter file (docs/files.md).")
       .def("to_json", &Parameters::to_json, "The parameters as the JSON text of a parameter file.")
-      .def("save", [](const Parameters& p, const py::object& path) { p.save(py::str(path)); }, "path"_a,
+      .def("save", [](const Parameters& p, const py::object& path) { p.save(py_convert::path(path)); }, "path"_a,
            "Write a parameter file (JSON, docs/files.md).")
       .def("validate", &Parameters::validate, "Raise bipedpbc.Error naming the first invalid field.")
       .def("perturbed", [](const Parameters& p, double fraction, std::uint64_t seed, const std::string& distribution,

@@ -9,13 +9,33 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from ._core import Error, Model, Parameters, SimulationOptions
+from ._core import MAX_DELAY_SAMPLES, MAX_STEPS, Error, Model, Parameters, SimulationOptions
 from .simulation import CONTROLLERS, REGISTRY, SIMULATORS
 
 _DEFAULTS = SimulationOptions()  # the library's simulation defaults, shown in --help
 
 # A mid-stance configuration (q1..q5), knees slightly bent, used for drawings and summaries.
 MID_STANCE = np.array([0.25, -0.05, 0.3, 0.6, 0.1])
+
+
+def _number(kind: str, lo: float, hi: float = float("inf"), lo_open: bool = False, integer: bool = False):
+    """An argparse type: a finite number (an integer if asked) in [lo, hi] ((lo, hi] with
+    lo_open); otherwise one line naming what is allowed."""
+    def parse(text: str):
+        try:
+            v = int(text) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {'an integer' if integer else 'a number'}") from None
+        if (not integer and not np.isfinite(v)) or v < lo or (lo_open and v == lo) or v > hi:
+            bound = f"{'>' if lo_open else '>='} {lo:g}" + (f" and <= {hi:.10g}" if hi < float("inf") else "")
+            raise argparse.ArgumentTypeError(f"{text} is not a valid {kind}: it must be {bound}")
+        return v
+    return parse
+
+
+SEED = _number("seed", 0, 2 ** 64 - 1, integer=True)
+NON_NEGATIVE = _number("value", 0)
+POSITIVE = _number("value", 0, lo_open=True)
 
 
 def _model(args) -> Model:
@@ -93,6 +113,8 @@ def cmd_simulate(args) -> int:
     if args.uncertainty:
         from .studies import uncertain_model
         controller_model = uncertain_model(gait.parameters, args.uncertainty, args.seed)
+    if Path(args.out).exists() and not Path(args.out).is_dir():
+        raise ValueError(f"--out {args.out} is a file; give a folder (it is created if missing)")
     controller = make_controller(args.controller, controller_model, gait)
     x0 = orbit_state(plant, gait) if args.start == "orbit" else off_orbit_state(plant, gait)
     result = simulate(controller, *x0, plant=plant, steps=args.steps, control_period=args.control_period,
@@ -121,25 +143,25 @@ def add_hardware_flags(p) -> None:
     """Real-robot conditions (docs/hardware.md); every default is the library's (all off)."""
     act, sense = _DEFAULTS.actuators, _DEFAULTS.sensing
     g = p.add_argument_group("real-robot conditions (docs/hardware.md; 0 = off)")
-    g.add_argument("--torque-limit", type=float, default=act.torque_limit, metavar="NM",
+    g.add_argument("--torque-limit", type=NON_NEGATIVE, default=act.torque_limit, metavar="NM",
                    help=f"per-joint torque saturation [N m] (RABBIT: 150; default {act.torque_limit:g})")
-    g.add_argument("--rate-limit", type=float, default=act.rate_limit, metavar="NM_PER_S",
+    g.add_argument("--rate-limit", type=NON_NEGATIVE, default=act.rate_limit, metavar="NM_PER_S",
                    help=f"per-joint torque rate limit [N m/s] (default {act.rate_limit:g})")
-    g.add_argument("--motor-time-constant", type=float, default=act.time_constant, metavar="S",
+    g.add_argument("--motor-time-constant", type=NON_NEGATIVE, default=act.time_constant, metavar="S",
                    help=f"first-order motor lag [s] (default {act.time_constant:g})")
-    g.add_argument("--mu", type=float, default=None, metavar="MU",
+    g.add_argument("--mu", type=POSITIVE, default=None, metavar="MU",
                    help="enforce the friction cone with this coefficient (RABBIT: 0.6; default: not enforced)")
-    g.add_argument("--encoder-resolution", type=float, default=sense.encoder_resolution, metavar="RAD",
+    g.add_argument("--encoder-resolution", type=NON_NEGATIVE, default=sense.encoder_resolution, metavar="RAD",
                    help=f"encoder quantization [rad] (14 bits: {2 * np.pi / 16384:.4g}; default {sense.encoder_resolution:g})")
-    g.add_argument("--noise-std", type=float, default=sense.noise_std, metavar="RAD",
+    g.add_argument("--noise-std", type=NON_NEGATIVE, default=sense.noise_std, metavar="RAD",
                    help=f"Gaussian noise on the angle readings [rad] (default {sense.noise_std:g})")
-    g.add_argument("--noise-seed", type=int, default=sense.noise_seed, metavar="K",
+    g.add_argument("--noise-seed", type=SEED, default=sense.noise_seed, metavar="K",
                    help=f"seed of the sensor noise (default {sense.noise_seed})")
-    g.add_argument("--delay-samples", type=int, default=sense.delay_samples, metavar="K",
+    g.add_argument("--delay-samples", type=_number("delay", 0, MAX_DELAY_SAMPLES, integer=True), default=sense.delay_samples, metavar="K",
                    help=f"the controller sees the readings of K control instants ago (default {sense.delay_samples})")
     g.add_argument("--velocity", choices=["exact", "difference", "filtered"], default=sense.velocity,
                    help=f"the velocity the controller sees (default {sense.velocity})")
-    g.add_argument("--velocity-cutoff", type=float, default=sense.velocity_cutoff, metavar="RAD_PER_S",
+    g.add_argument("--velocity-cutoff", type=POSITIVE, default=sense.velocity_cutoff, metavar="RAD_PER_S",
                    help=f"corner of the filtered velocity [rad/s] (default {sense.velocity_cutoff:.4g})")
 
 
@@ -166,21 +188,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="robot.png")
     p.set_defaults(func=cmd_draw)
     p = with_params(sub.add_parser("design-gait", help="optimize an HZD gait (Bezier virtual constraints)"))
-    p.add_argument("--period", type=float, default=0.5, help="step period T [s] (default 0.5)")
-    p.add_argument("--length", type=float, default=0.4, help="step length S [m] (default 0.4)")
-    p.add_argument("--max-torque", type=float, default=150.0, help="joint torque limit [N m]")
-    p.add_argument("--friction", type=float, default=0.6, help="friction coefficient mu")
-    p.add_argument("--max-iter", type=int, default=300, help="SLSQP iterations per attempt")
+    p.add_argument("--period", type=POSITIVE, default=0.5, help="step period T [s] (default 0.5)")
+    p.add_argument("--length", type=POSITIVE, default=0.4, help="step length S [m] (default 0.4)")
+    p.add_argument("--max-torque", type=POSITIVE, default=150.0, help="joint torque limit [N m]")
+    p.add_argument("--friction", type=POSITIVE, default=0.6, help="friction coefficient mu")
+    p.add_argument("--max-iter", type=_number("iteration count", 1, 100000, integer=True), default=300, help="SLSQP iterations per attempt")
     p.add_argument("--out", default="gait.json", help="output gait file (default gait.json)")
     p.set_defaults(func=cmd_design_gait)
     p = sub.add_parser("simulate", help="simulate the closed-loop walker")
     p.add_argument("--controller", choices=CONTROLLERS, default=CONTROLLERS[0],
                    help="; ".join(f"{s['name']}: {s['summary']}" for s in REGISTRY) + f" (default {CONTROLLERS[0]})")
-    p.add_argument("--steps", type=int, default=_DEFAULTS.steps, help=f"steps to walk (default {_DEFAULTS.steps})")
-    p.add_argument("--uncertainty", type=float, default=0.0, metavar="D",
+    p.add_argument("--steps", type=_number("step count", 1, MAX_STEPS, integer=True), default=_DEFAULTS.steps, help=f"steps to walk (default {_DEFAULTS.steps})")
+    p.add_argument("--uncertainty", type=_number("fraction", 0, 0.99), default=0.0, metavar="D",
                    help="relative error of the controller's model parameters (e.g. 0.4)")
-    p.add_argument("--seed", type=int, default=0, metavar="K", help="seed of the uncertainty draw")
-    p.add_argument("--control-period", type=float, default=_DEFAULTS.control_period,
+    p.add_argument("--seed", type=SEED, default=0, metavar="K", help="seed of the uncertainty draw")
+    p.add_argument("--control-period", type=NON_NEGATIVE, default=_DEFAULTS.control_period,
                    help=f"zero-order hold [s]; 0 = continuous (default {_DEFAULTS.control_period})")
     p.add_argument("--gait", metavar="FILE", help="gait file (default: the shipped RABBIT gait)")
     p.add_argument("--simulator", choices=SIMULATORS, default=SIMULATORS[0],
@@ -201,7 +223,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gait", metavar="FILE", help="gait file (default: the shipped RABBIT gait)")
     p.add_argument("--quick", action="store_true", help="a smaller run of every part (fewer cases and draws)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (default: a local cluster)")
-    p.add_argument("--workers", type=int, help="local Dask worker processes (default: min(2, cores))")
+    p.add_argument("--workers", type=_number("worker count", 1, 256, integer=True), help="local Dask worker processes (default: min(2, cores))")
     p.set_defaults(func=cmd_reproduce)
     return ap
 
@@ -213,6 +235,9 @@ def main(argv=None) -> int:
     except (Error, ValueError, OSError, ImportError) as e:
         print(f"bipedpbc {args.command}: error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # files already written are whole; the run's manifest is not written
+        print(f"bipedpbc {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

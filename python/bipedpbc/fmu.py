@@ -8,6 +8,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Union
 
+from .files import write_with
+
 FMU_NAME = "BipedWalker.fmu"
 
 
@@ -34,5 +36,5 @@ def write_fmu(path: Union[str, Path]) -> Path:
     if out.is_dir() or str(path).endswith(("/", os.sep)):
         out = out / FMU_NAME
     out.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(fmu_path(), out)
-    return out
+    source = fmu_path()
+    return write_with(out, lambda tmp: shutil.copyfile(source, tmp))  # whole or not at all

@@ -42,6 +42,14 @@ class DesignSpec:
     nodes: int = 41                 # constraint nodes over the step (the check uses a finer grid)
     panels: int = 32                # quadrature panels of the zero dynamics during the search
 
+    def __post_init__(self):
+        for name in ("period", "step_length", "max_torque", "friction", "friction_margin"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
+                raise ValueError(f"design spec: {name} must be a positive number, got {v!r}")
+        if self.nodes < 3 or self.panels < 1:
+            raise ValueError("design spec: nodes must be at least 3 and panels at least 1")
+
 
 @dataclass
 class Evaluation:

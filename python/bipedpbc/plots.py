@@ -7,6 +7,7 @@ from typing import Dict, Optional, Sequence
 import numpy as np
 
 from ._core import Model
+from .files import write_with
 
 # Drawing order of the chain: stance leg up to the hip, the torso, the swing leg down.
 _STANCE = ("stance_foot", "stance_knee", "hip")
@@ -54,7 +55,7 @@ def save_robot_png(model: Model, q: Sequence[float], path: Path, title: Optional
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
+    _savefig(fig, path, 120)
     plt.close(fig)
     return path
 
@@ -68,10 +69,15 @@ def _finish(ax, xlabel: str, ylabel: str, title: str) -> None:
     ax.legend(fontsize=8)
 
 
+def _savefig(fig, path: Path, dpi: int) -> None:
+    """fig to path whole or not at all (files.py)."""
+    write_with(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=Path(path).suffix.lstrip(".") or "png"))
+
+
 def _save(fig, path: Path) -> Path:
     plt = _pyplot()
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    _savefig(fig, path, 110)
     plt.close(fig)
     return path
 
@@ -120,7 +126,7 @@ def gait_figures(model: Model, gait, outdir: Path, prefix: str = "gait") -> dict
     a2.grid(alpha=0.3)
     fig.tight_layout()
     paths["ground_reaction"] = outdir / f"{prefix}_ground_reaction.png"
-    fig.savefig(paths["ground_reaction"], dpi=110)
+    _savefig(fig, paths["ground_reaction"], 110)
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -134,7 +140,7 @@ def gait_figures(model: Model, gait, outdir: Path, prefix: str = "gait") -> dict
     ax.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
     paths["snapshots"] = outdir / f"{prefix}_snapshots.png"
-    fig.savefig(paths["snapshots"], dpi=110)
+    _savefig(fig, paths["snapshots"], 110)
     plt.close(fig)
     return paths
 
@@ -187,7 +193,7 @@ def lyapunov_figure(result, lyapunov: np.ndarray, path: Path, title: str, n_step
         ax.grid(alpha=0.3)
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    _savefig(fig, path, 110)
     plt.close(fig)
     return Path(path)
 
@@ -212,7 +218,7 @@ def case_study_figures(result, controller, model: Model, outdir: Path, prefix: s
     def save(fig, name):
         fig.tight_layout()
         paths[name] = outdir / f"{prefix}{name}.png"
-        fig.savefig(paths[name], dpi=110)
+        _savefig(fig, paths[name], 110)
         plt.close(fig)
 
     # Fig. 2: limit cycles
@@ -290,7 +296,7 @@ def success_rate_figure(rates: dict, path: Path, title: str = "Monte-Carlo robus
     ax.legend(fontsize=8)
     ax.set_title(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    _savefig(fig, path, 110)
     plt.close(fig)
     return Path(path)
 
@@ -364,7 +370,7 @@ def gain_map_figure(rates: dict, controller: str, path: Path, gain_label: str = 
     ax.set_title(f"{controller}: success rate [%]")
     fig.colorbar(im, ax=ax)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    _savefig(fig, path, 110)
     plt.close(fig)
     return Path(path)
 
@@ -392,6 +398,6 @@ def walking_animation(result, model: Model, path: Path, fps: int = 25, seconds: 
         ax.set_xlabel("x [m]")
 
     anim = FuncAnimation(fig, draw, frames=len(frames))
-    anim.save(path, writer=PillowWriter(fps=fps))
+    write_with(path, lambda tmp: anim.save(tmp, writer=PillowWriter(fps=fps)))
     plt.close(fig)
     return Path(path)

@@ -9,6 +9,7 @@ from typing import Callable, Optional
 
 from ._core import Gait, Model, ZeroDynamics
 from .case_studies import case_study_1, case_study_2
+from .files import write_manifest, write_text
 from .gait_design import verify_gait
 from .contact_study import contact_study
 from .hardware_study import hardware_study
@@ -24,6 +25,7 @@ def reproduce(out: Path, quick: bool = False, scheduler: Optional[str] = None, w
     started = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    (out / "manifest.json").unlink(missing_ok=True)  # incomplete until the run ends
     gait = gait or Gait.default()
     model = Model(gait.parameters)
     files = {}
@@ -74,8 +76,10 @@ def reproduce(out: Path, quick: bool = False, scheduler: Optional[str] = None, w
                "gain_map": {"rates": {f"{c}|{g}|{f}": v for (c, g, f), v in grates.items()}},
                "real_robot": real_robot, "soft_contact": soft_contact,
                "quick": quick, "seconds": time.perf_counter() - started}
-    (out / "summary.json").write_text(json.dumps(summary, indent=1, default=float) + "\n")
-    report = out / "report.md"
-    report.write_text(render(summary, spec, files, out))
+    write_text(out / "summary.json", json.dumps(summary, indent=1, default=float) + "\n")
+    report = write_text(out / "report.md", render(summary, spec, files, out))
+    produced = [p for p in out.rglob("*") if p.is_file() and p.name != "manifest.json"]
+    write_manifest(out, produced, {"quick": quick, "scheduler": scheduler or "local", "gait": gait.description},
+                   command="reproduce")
     say(f"done in {time.perf_counter() - started:.0f} s: {report}")
     return report

@@ -14,6 +14,7 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from . import _core
+from .files import write_manifest, write_text, write_with
 from ._core import (CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, DEFAULT_RATE, PBC_OMEGA, Controller, Gait,
                     Model, SimulationOptions, Simulator, controller_gains, off_orbit_state, orbit_state, pbc_gains)
 
@@ -76,12 +77,16 @@ class SimulationResult:
         }
 
     def save(self, out_dir) -> Path:
-        """Writes out_dir/summary.json and out_dir/trajectory.npz."""
+        """Writes out_dir/summary.json and out_dir/trajectory.npz, each whole or not at all, then
+        out_dir/manifest.json (files.py)."""
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        (out / "summary.json").write_text(json.dumps(self.summary(), indent=2) + "\n")
-        np.savez(out / "trajectory.npz", t=self.t, q=self.q, dq=self.dq, u=self.u, step=self.step,
-                 lyapunov=self.lyapunov, hip_x=self.hip_x)
+        (out / "manifest.json").unlink(missing_ok=True)  # the directory is incomplete until it is rewritten
+        files = [write_text(out / "summary.json", json.dumps(self.summary(), indent=2) + "\n"),
+                 write_with(out / "trajectory.npz", lambda tmp: np.savez(
+                     tmp, t=self.t, q=self.q, dq=self.dq, u=self.u, step=self.step, lyapunov=self.lyapunov,
+                     hip_x=self.hip_x))]
+        write_manifest(out, files, self.settings, command="simulate")
         return out
 
 

@@ -18,6 +18,7 @@ from typing import Callable, Dict, Iterable, List, Optional, Sequence, Union
 
 import numpy as np
 
+from .files import atomic_path
 from ._core import Controller, Gait, Model, Parameters, SimulationOptions
 
 # What counts as a success (docs/uncertainty.md): all steps done, the last steps near the
@@ -187,7 +188,7 @@ COLUMNS = ["controller", "gain", "fraction", "seed", "distribution", "unilateral
 def save_table(rows: Iterable[dict], path: Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", newline="") as f:
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
         w.writeheader()
         for r in rows:

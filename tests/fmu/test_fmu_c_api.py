@@ -56,12 +56,19 @@ def test_version_and_platform(lib):
 
 
 @pytest.mark.parametrize("name", capi.INSTANCE_FUNCTIONS)
-def test_null_and_foreign_instances_are_refused(lib, name):
+def test_null_foreign_and_stale_instances_are_refused(lib, name):
     fn = getattr(lib, name)
     foreign = C.create_string_buffer(4096)  # not an instance: must not be dereferenced
-    for c in (None, C.addressof(foreign)):
-        result = fn(c, *dummy_args(fn))
-        assert result is None if name == "fmi2FreeInstance" else result == ERROR
+    stale = lib.instantiate(name="stale")
+    lib.fmi2FreeInstance(stale)
+    live = lib.instantiate(name="live")  # likely in the memory the stale handle pointed to
+    try:
+        for c in (None, C.addressof(foreign), stale):
+            result = fn(c, *dummy_args(fn))
+            assert result is None if name == "fmi2FreeInstance" else result == ERROR
+        assert lib.fmi2Reset(live) == OK  # untouched, still alive
+    finally:
+        lib.fmi2FreeInstance(live)
 
 
 def test_double_free_is_harmless(lib, vrs):
@@ -70,6 +77,29 @@ def test_double_free_is_harmless(lib, vrs):
     lib.fmi2FreeInstance(c)
     lib.fmi2FreeInstance(c)
     assert lib.fmi2DoStep(c, 0.0, 1e-3, 1) == ERROR
+
+
+def test_stale_handle_never_reaches_a_new_instance(lib, vrs):
+    """A freed handle stays dead even when the allocator gives its memory to the next instance:
+    freeing it again must neither destroy nor reach the new one (handles are never reused)."""
+    stale = lib.instantiate(name="old")
+    lib.fmi2FreeInstance(stale)
+    new = Instance(lib, vrs, "new")
+    try:
+        assert new.c != stale
+        lib.fmi2FreeInstance(stale)
+        assert lib.fmi2SetupExperiment(stale, 0, 0.0, 0.0, 0, 0.0) == ERROR
+        new.init()
+        assert new.step(0.0, 1e-3) == OK and new.get("step_count") == 0
+    finally:
+        new.free()
+    handles = set()
+    for _ in range(20):  # a run of instantiate/free: every handle new, each freed one refused
+        c = lib.instantiate(name="cycle")
+        assert c not in handles
+        handles.add(c)
+        lib.fmi2FreeInstance(c)
+        assert lib.fmi2Reset(c) == ERROR
 
 
 def test_instantiate_refuses_bad_arguments(lib, unzipped):
@@ -216,11 +246,47 @@ def test_invalid_parameters_fail_initialization_recoverably(lib, vrs, inst):
 
 
 def test_setup_experiment_arguments(lib, inst):
-    expect_error(lib, inst, lambda: lib.fmi2SetupExperiment(inst.c, 1, 0.0, 0.0, 0, 0.0), "tolerance")
-    expect_error(lib, inst, lambda: lib.fmi2SetupExperiment(inst.c, 1, -1e-6, 0.0, 0, 0.0), "tolerance")
+    for tol in (0.0, -1e-6, 1e10, 0.1, 1e-16, math.inf, math.nan):  # CVODE's rtol = atol: within [1e-15, 1e-2]
+        expect_error(lib, inst, lambda: lib.fmi2SetupExperiment(inst.c, 1, tol, 0.0, 0, 0.0),
+                     "tolerance %.17g" % tol, "[1.0000000000000001e-15, 0.01]")
+    for tol in (1e-15, 1e-2):
+        assert lib.fmi2SetupExperiment(inst.c, 1, tol, 0.0, 0, 0.0) == OK
     expect_error(lib, inst, lambda: lib.fmi2SetupExperiment(inst.c, 0, 0.0, 1.0, 1, 0.5), "stopTime")
     expect_error(lib, inst, lambda: lib.fmi2SetupExperiment(inst.c, 0, 0.0, math.nan, 0, 0.0), "startTime")
     assert lib.fmi2SetupExperiment(inst.c, 1, 1e-8, 0.0, 1, 5.0) == OK
+
+
+def test_start_time_beyond_the_time_resolution(lib, vrs, inst):
+    """Communication points are resolved to 1e-9 max(1, |t|); once that reaches half the control
+    period (1e17 + 1e-3 == 1e17), the run is refused rather than run on a merged grid."""
+    assert lib.fmi2SetupExperiment(inst.c, 0, 0.0, 1e17, 0, 0.0) == OK
+    assert lib.fmi2EnterInitializationMode(inst.c) == OK
+    expect_error(lib, inst, lambda: lib.fmi2ExitInitializationMode(inst.c), "fmi2ExitInitializationMode",
+                 "startTime 1e+17 s", "|t| < 500000 s")
+    assert lib.fmi2Reset(inst.c) == OK
+    inst.init(start=4e5)  # below the bound at the default 1 ms: fine
+    assert inst.step(4e5, 1e-3) == OK
+    # The bound scales with the period, and holds for the whole run: at 10 us it is 5000 s.
+    assert lib.fmi2Reset(inst.c) == OK
+    inst.init(start=4999.9995, control_period=1e-5)
+    assert inst.step(4999.9995, 4e-4) == OK
+    expect_error(lib, inst, lambda: inst.step(4999.9999, 1e-3), "fmi2DoStep", "time 5000.0009", "|t| < 5000 s")
+    assert inst.step(4999.9999, 5e-5) == OK  # the refused step changed nothing
+
+
+def test_step_that_does_not_advance_time_is_refused(lib, vrs, inst):
+    """A step that t + h absorbs (1e5 + 1e-12 == 1e5) or shorter than the time resolution
+    must not return fmi2OK with the FMU's time standing still."""
+    inst.init(start=1e5)
+    expect_error(lib, inst, lambda: inst.step(1e5, 1e-12), "fmi2DoStep", "step of 9.9999999999999998e-13 s",
+                 "startTime 100000 s", "does not advance")
+    assert inst.step(1e5, 1e-3) == OK
+    assert lib.fmi2Reset(inst.c) == OK
+    inst.init()
+    expect_error(lib, inst, lambda: inst.step(0.0, 1e-12), "fmi2DoStep", "startTime 0 s", "does not advance")
+    assert inst.step(0.0, 1e-3) == OK
+    last = C.c_double()
+    assert lib.fmi2GetRealStatus(inst.c, capi.LAST_SUCCESSFUL_TIME, C.byref(last)) == OK and last.value == 1e-3
 
 
 def test_unsupported_functions(lib, inst):

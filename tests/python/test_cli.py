@@ -52,8 +52,10 @@ def test_simulate_with_real_robot_conditions_records_them(tmp_path):
 
 
 @pytest.mark.parametrize("flags, words", [
-    (["--delay-samples", "17"], "delay_samples must be 0 to 16"),
-    (["--torque-limit", "-1"], "torque_limit must be >= 0"),
+    (["--delay-samples", "17"], "argument --delay-samples: 17 is not a valid delay: it must be >= 0 and <= 16"),
+    (["--torque-limit", "-1"], "argument --torque-limit: -1 is not a valid value: it must be >= 0"),
+    (["--steps", "99999999999"], "argument --steps: 99999999999 is not a valid step count"),
+    (["--seed", "-3"], "argument --seed: -3 is not a valid seed"),
     (["--control-period", "0", "--encoder-resolution", "1e-4"], "control_period > 0"),
 ])
 def test_simulate_refuses_bad_conditions_in_one_line(tmp_path, flags, words):

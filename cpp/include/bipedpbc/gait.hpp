@@ -41,9 +41,15 @@ struct Gait {
   void desired(double theta, VecU& hd, VecU& dhd, VecU& ddhd) const noexcept;
 
   static Gait load(const std::string& path);
+  /// Parse the JSON text of a gait file: every error is an Error naming what is wrong (and the
+  /// line and column for malformed JSON).
   static Gait from_json(const std::string& text);
   std::string to_json() const;
+  /// Writes the file whole or not at all (Error naming the cause, the old file kept).
   void save(const std::string& path) const;
+
+ private:
+  static Gait read_gait(const std::string& text);
 };
 
 /// A point of the zero-dynamics manifold {q_a = h_d(theta(q))}: the configuration with

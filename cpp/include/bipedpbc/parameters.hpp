@@ -52,9 +52,14 @@ struct Parameters {
   /// Reads a parameter file (JSON, format "bipedpbc-parameters" version 1; see docs/files.md).
   /// Throws Error on an unreadable, malformed or invalid file.
   static Parameters load(const std::string& path);
+  /// Every error is an Error naming what is wrong (and the line and column for malformed JSON).
   static Parameters from_json(const std::string& text);
   std::string to_json() const;
+  /// Writes the file whole or not at all (Error naming the cause, the old file kept).
   void save(const std::string& path) const;
+
+ private:
+  static Parameters read_parameters(const std::string& text);
 };
 
 }  // namespace bipedpbc

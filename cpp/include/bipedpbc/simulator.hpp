@@ -21,10 +21,13 @@
 
 namespace bipedpbc {
 
+inline constexpr int kMaxSteps = 100000;           ///< steps a run may ask for
+inline constexpr double kMaxRecordBytes = 4.0e9;   ///< what a recorded run may hold (refused up front)
+
 struct SimulationOptions {
   double control_period = 1e-3;  ///< s; 0 = continuous control (u evaluated in the RHS)
   double output_period = 1e-3;   ///< s; sampling of the record under continuous control
-  int steps = 20;                ///< stop after this many impacts
+  int steps = 20;                ///< stop after this many impacts (1 to kMaxSteps)
   double rtol = 1e-8;            ///< CVODE tolerances (the default holds T and S to ~1e-6)
   double atol = 1e-8;
   double max_step_factor = 3.0;  ///< a step longer than this times the gait period is a fall
@@ -87,7 +90,8 @@ struct Trajectory {
 class Simulator {
  public:
   /// The controller is used, not owned; it must outlive the simulator. Throws Error for bad
-  /// options or a gait that does not fit the plant.
+  /// options, a gait that does not fit the plant (Gait::check_against), or a record that would
+  /// not fit in kMaxRecordBytes.
   Simulator(const Model& plant, const Controller& controller, const SimulationOptions& options = {});
 
   /// Starts at (q0, dq0) at t = 0 (stance foot at world x = 0). Throws Error if the state is not
@@ -134,6 +138,8 @@ class Simulator {
   enum class Instant { kStart, kGrid, kImpact };
   bool sample_control(Instant when) noexcept;  // the controller through sensors and motors; false on failure
   VecU torque_at(double t) const noexcept { return lag_ ? actuator_.torque(t) : u_applied_; }
+  size_t record_capacity() const noexcept;  // samples a walk of opt_.steps records, with margin
+  static constexpr double kRecordBytesPerSample = sizeof(double) * (1 + 2 * kDof + kActuated + 2) + sizeof(int);
   void record() noexcept { record(control_.lyapunov); }
   void record(double lyapunov) noexcept;  // a sample with this Lyapunov value
   void end(Outcome o, std::string reason) noexcept;

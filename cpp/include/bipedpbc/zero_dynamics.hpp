@@ -38,6 +38,9 @@ struct HzdAnalysis {
   VecQ q_minus, dq_minus;     ///< pre-impact state on the orbit
 };
 
+/// Quadrature panels at the most (64 are accurate to 1e-12; docs/gait.md).
+inline constexpr int kMaxPanels = 100000;
+
 class ZeroDynamics {
  public:
   /// Analyses `gait` on `model` with `panels` Gauss-Legendre panels (8 nodes each) over the step.

@@ -1,0 +1,195 @@
+"""Hostile input and interruptions (each was a crash, a traceback or a silent wrong result):
+untrusted files, concurrent use, writes that fail halfway, Ctrl-C, and a bounded fuzz of the
+file readers."""
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import bipedpbc as bp
+
+GAIT_TEXT = bp.Gait.default().to_json()
+EXE = [sys.executable, "-m", "bipedpbc"]
+
+
+def gait_with(**changes) -> str:
+    d = json.loads(GAIT_TEXT)
+    d.update(changes)
+    return json.dumps(d)
+
+
+# ---- untrusted files -------------------------------------------------------------------------
+
+def test_deep_nesting_is_refused_not_a_crash(tmp_path):
+    deep = GAIT_TEXT.replace('"design": {', '"design": {"x": ' + "[" * 100000 + "]" * 100000 + ", ", 1)
+    with pytest.raises(bp.Error, match="nests deeper than 64 levels"):
+        bp.Gait.from_json(deep)
+    path = tmp_path / "deep.json"
+    path.write_text(deep)
+    with pytest.raises(bp.Error, match="deep.json.*nests deeper"):
+        bp.Gait.load(path)
+    r = subprocess.run(EXE + ["simulate", "--gait", str(path), "--out", str(tmp_path / "o")], capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 2 and "nests deeper" in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("text, words", [
+    (gait_with(format=5), '"format" must be "bipedpbc-gait"'),
+    (GAIT_TEXT.replace('"period": 0.5', '"period": 1e400', 1), "not valid JSON"),
+    (gait_with(description=5), '"description" must be a string'),
+    (gait_with(version=4294967297), 'unsupported "version"'),
+    (GAIT_TEXT.replace('"period":', '"period": 1, "period":', 1), 'duplicate key "period"'),
+    ('{"format": "bipedpbc-gait",\n "version": 1,\n "alpha": [1, 2,,]}', "line 3, column"),
+    (gait_with(parameters=[1, 2]), '"parameters" (the robot model) must be an object'),
+])
+def test_bad_gait_files_are_errors_that_say_what_is_wrong(text, words):
+    with pytest.raises(bp.Error) as e:
+        bp.Gait.from_json(text)
+    assert words in str(e.value) and "json.exception" not in str(e.value)
+
+
+def test_unreadable_files_name_the_file(tmp_path):
+    latin = tmp_path / "latin.json"
+    latin.write_bytes(GAIT_TEXT.replace("RABBIT", "RABBIT \xe9").encode("latin-1"))
+    with pytest.raises(bp.Error, match="latin.json"):
+        bp.Gait.load(latin)
+    utf16 = tmp_path / "utf16.json"
+    utf16.write_text(GAIT_TEXT, encoding="utf-16")
+    with pytest.raises(bp.Error, match="UTF-16"):
+        bp.Gait.load(utf16)
+    with pytest.raises(bp.Error, match="is a directory"):
+        bp.Gait.load(tmp_path)
+    with pytest.raises(bp.Error, match="NUL byte"):
+        bp.Gait.load(str(tmp_path / "a\0b.json"))
+    with pytest.raises(bp.Error, match="cannot open"):
+        bp.Parameters.load(tmp_path / "missing.json")
+
+
+def test_implausible_parameters_are_refused():
+    p = json.loads(bp.Parameters.rabbit().to_json())
+    p["rotor"] = {"inertia": 1.0, "gear_ratio": 1e200}
+    with pytest.raises(bp.Error, match="reflected inertia"):
+        bp.Parameters.from_json(json.dumps(p))
+    with pytest.raises(bp.Error, match="panels must be 1 to 100000"):
+        bp.ZeroDynamics(bp.Model.rabbit(), bp.Gait.default(), 2 ** 31 - 1)
+
+
+def test_simulator_refuses_a_gait_that_does_not_fit_the_plant(model, gait):
+    longer = bp.Parameters.rabbit()
+    longer.tibia.length = 0.45
+    with pytest.raises(bp.Error, match="the gait does not fit the plant"):
+        bp.Simulator(bp.Model(longer), bp.make_controller("ida-pbc", model, gait))
+    with pytest.raises(bp.Error, match="steps must be 1 to 100000"):
+        bp.simulate(bp.make_controller("ida-pbc", model, gait), steps=100001)
+    with pytest.raises(bp.Error, match="GB; ask for fewer steps or record = false"):
+        bp.simulate(bp.make_controller("ida-pbc", model, gait), steps=100000)
+
+
+def test_bounded_fuzz_of_the_readers():
+    rng = random.Random(1)
+    texts = [GAIT_TEXT, bp.Parameters.rabbit().to_json()]
+    readers = [bp.Gait.from_json, bp.Parameters.from_json]
+    for i in range(400):
+        k = i % 2
+        b = bytearray(texts[k].encode())
+        for _ in range(rng.randint(1, 4)):
+            pos = rng.randrange(len(b))
+            op = rng.random()
+            if op < 0.4:
+                b[pos] = rng.randrange(256)
+            elif op < 0.7:
+                del b[pos]
+            else:
+                b.insert(pos, rng.choice(b'{}[]",:0e-.9 \xff'))
+        try:
+            readers[k](bytes(b))
+        except bp.Error:
+            pass  # the only acceptable failure: a message naming what is wrong
+
+
+# ---- writes that fail, and run directories ---------------------------------------------------
+
+def test_saves_that_fail_raise_and_keep_the_old_file(tmp_path):
+    with pytest.raises(bp.Error, match="No space left on device"):
+        bp.Gait.default().save("/dev/full")
+    with pytest.raises(bp.Error, match="No space left"):
+        bp.Parameters.rabbit().save("/dev/full")
+    target = tmp_path / "gait.json"
+    bp.Gait.default().save(target)
+    before = target.read_bytes()
+    blocker = tmp_path / f"gait.json.tmp{os.getpid()}"  # the temporary's name, taken: the write fails
+    blocker.mkdir()
+    with pytest.raises(bp.Error, match="cannot write gait file"):
+        bp.Gait.default().save(target)
+    assert target.read_bytes() == before  # whole, the old content
+
+
+def test_run_directories_carry_a_manifest_written_last(tmp_path, model, gait):
+    out = tmp_path / "run"
+    r = bp.simulate(bp.make_controller("ida-pbc", model, gait), steps=1)
+    r.save(out)
+    m = json.loads((out / "manifest.json").read_text())
+    assert m["complete"] and m["files"] == ["summary.json", "trajectory.npz"] and m["command"] == "simulate"
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temporaries left
+
+
+def test_every_written_json_is_strict(tmp_path, model, gait):
+    out = tmp_path / "run"
+    bp.simulate(bp.make_controller("ida-pbc", model, gait), steps=1).save(out)
+    for f in out.glob("*.json"):
+        json.loads(f.read_text(), parse_constant=lambda c: pytest.fail(f"{f.name} holds {c}"))
+
+
+# ---- concurrency ------------------------------------------------------------------------------
+
+def test_a_simulator_refuses_a_second_thread(model, gait):
+    sim = bp.Simulator(model, bp.make_controller("ida-pbc", model, gait))
+    sim.reset(*bp.off_orbit_state(model, gait))
+    errors = []
+    worker = threading.Thread(target=lambda: sim.advance_to(8.0))
+    worker.start()
+    time.sleep(0.005)
+    for call in (lambda: sim.steps, lambda: sim.reset(*bp.orbit_state(model, gait)), lambda: sim.trajectory()):
+        try:
+            call()
+        except RuntimeError as e:
+            errors.append(str(e))
+    worker.join()
+    assert errors and all("in use by another thread" in e for e in errors)
+    assert sim.steps_completed > 0  # and it is usable again afterwards
+
+
+def test_one_controller_shared_by_four_threads_gives_the_serial_results(model, gait):
+    c = bp.make_controller("ida-pbc", model, gait)
+    serial = bp.simulate(c, steps=2)
+    results = [None] * 4
+    threads = [threading.Thread(target=lambda i=i: results.__setitem__(i, bp.simulate(c, steps=2))) for i in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for r in results:
+        np.testing.assert_array_equal(r.q, serial.q)
+        np.testing.assert_array_equal(r.lyapunov, serial.lyapunov)
+
+
+# ---- Ctrl-C -----------------------------------------------------------------------------------
+
+def test_ctrl_c_inside_a_simulation_stops_at_once_with_one_line(tmp_path):
+    p = subprocess.Popen(EXE + ["simulate", "--steps", "4000", "--no-figures", "--out", str(tmp_path / "o")],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(3.0)  # imports done, well inside the C++ integration (about 5 s for 4000 steps)
+    sent = time.perf_counter()
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert time.perf_counter() - sent < 1.0
+    assert p.returncode == 130 and err.strip().splitlines() == ["bipedpbc simulate: interrupted"]
+    assert not (tmp_path / "o" / "manifest.json").exists()
