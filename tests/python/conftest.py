@@ -63,3 +63,19 @@ def bad_values():
         return {"short": np.ones(n - 1), "long": np.ones(n + 1), "column": np.ones((n, 1)),
                 "scalar": 1.0, "text": "abc", "nan": nan, "inf": inf}
     return values
+
+
+@pytest.fixture(scope="session")
+def in_threads():
+    """in_threads(f, n): f() run by n threads at once, their results in a list."""
+    import threading
+
+    def run(f, n):
+        results = [None] * n
+        threads = [threading.Thread(target=lambda i=i: results.__setitem__(i, f())) for i in range(n)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        return results
+    return run

@@ -167,16 +167,10 @@ def test_a_simulator_refuses_a_second_thread(model, gait):
     assert sim.steps_completed > 0  # and it is usable again afterwards
 
 
-def test_one_controller_shared_by_four_threads_gives_the_serial_results(model, gait):
+def test_one_controller_shared_by_four_threads_gives_the_serial_results(model, gait, in_threads):
     c = bp.make_controller("ida-pbc", model, gait)
     serial = bp.simulate(c, steps=2)
-    results = [None] * 4
-    threads = [threading.Thread(target=lambda i=i: results.__setitem__(i, bp.simulate(c, steps=2))) for i in range(4)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    for r in results:
+    for r in in_threads(lambda: bp.simulate(c, steps=2), 4):
         np.testing.assert_array_equal(r.q, serial.q)
         np.testing.assert_array_equal(r.lyapunov, serial.lyapunov)
 

@@ -2,7 +2,6 @@
 the built-in laws: the worked example of examples/python/python_controller.py against the
 registry's C++ "pd", errors raised in Python code, and one controller shared by threads."""
 import importlib.util
-import threading
 from pathlib import Path
 
 import numpy as np
@@ -97,20 +96,10 @@ def test_python_errors_surface_in_python(setup):
         NoTorque(model, gait).compute(*bp.orbit_state(model, gait))
 
 
-def test_one_python_law_shared_by_threads(setup):
+def test_one_python_law_shared_by_threads(setup, in_threads):
     _, _, law = setup
     serial = bp.simulate(law, steps=2)
-    results = [None] * 3
-
-    def run(i):
-        results[i] = bp.simulate(law, steps=2)
-
-    threads = [threading.Thread(target=run, args=(i,)) for i in range(3)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    for r in results:
+    for r in in_threads(lambda: bp.simulate(law, steps=2), 3):
         np.testing.assert_array_equal(r.q, serial.q)
         np.testing.assert_array_equal(r.u, serial.u)
 
