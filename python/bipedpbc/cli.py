@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -10,6 +9,7 @@ import numpy as np
 
 from . import __version__
 from ._core import MAX_DELAY_SAMPLES, MAX_STEPS, Error, Model, Parameters, SimulationOptions
+from .files import json_text
 from .simulation import CONTROLLERS, REGISTRY, SIMULATORS
 
 _DEFAULTS = SimulationOptions()  # the library's simulation defaults, shown in --help
@@ -60,7 +60,7 @@ def model_summary(model: Model, q=MID_STANCE) -> dict:
 
 
 def cmd_info(args) -> int:
-    print(json.dumps(model_summary(_model(args)), indent=2))
+    print(json_text(model_summary(_model(args))), end="")
     return 0
 
 

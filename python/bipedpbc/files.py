@@ -8,6 +8,7 @@ an interrupted run."""
 from __future__ import annotations
 
 import json
+import math
 import os
 from contextlib import contextmanager
 from pathlib import Path
@@ -48,6 +49,26 @@ def write_with(path: PathLike, write: Callable[[Path], None]) -> Path:
     with atomic_path(path) as tmp:
         write(tmp)
     return Path(path)
+
+
+def strict(value):
+    """`value` with every NaN and infinity replaced by None (JSON's null), numpy scalars and arrays
+    as plain numbers and lists: what json.dumps(..., allow_nan=False) accepts. docs/files.md: a
+    null number means 'not measured' (no step was taken, the run fell before it)."""
+    if isinstance(value, dict):
+        return {str(k): strict(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [strict(v) for v in value]
+    if hasattr(value, "tolist"):  # numpy arrays and scalars
+        return strict(value.tolist())
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    return value
+
+
+def json_text(value, indent: int = 2) -> str:
+    """Strict JSON (no NaN, no Infinity) of `value`, with a final newline."""
+    return json.dumps(strict(value), indent=indent, allow_nan=False) + "\n"
 
 
 def write_manifest(out_dir: PathLike, files: Iterable[PathLike], settings: Optional[Dict] = None,

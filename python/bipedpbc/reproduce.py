@@ -2,14 +2,13 @@
 animation and a report that sets the paper's claims beside our measurements (its text: report.py)."""
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 from typing import Callable, Optional
 
 from ._core import Gait, Model, ZeroDynamics
 from .case_studies import case_study_1, case_study_2
-from .files import write_manifest, write_text
+from .files import json_text, write_manifest, write_text
 from .gait_design import verify_gait
 from .contact_study import contact_study
 from .hardware_study import hardware_study
@@ -76,7 +75,7 @@ def reproduce(out: Path, quick: bool = False, scheduler: Optional[str] = None, w
                "gain_map": {"rates": {f"{c}|{g}|{f}": v for (c, g, f), v in grates.items()}},
                "real_robot": real_robot, "soft_contact": soft_contact,
                "quick": quick, "seconds": time.perf_counter() - started}
-    write_text(out / "summary.json", json.dumps(summary, indent=1, default=float) + "\n")
+    write_text(out / "summary.json", json_text(summary, indent=1))
     report = write_text(out / "report.md", render(summary, spec, files, out))
     produced = [p for p in out.rglob("*") if p.is_file() and p.name != "manifest.json"]
     write_manifest(out, produced, {"quick": quick, "scheduler": scheduler or "local", "gait": gait.description},

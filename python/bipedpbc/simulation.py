@@ -5,7 +5,6 @@ case-study start come from the library's setup layer (bipedpbc/setup.hpp), the s
 from its SimulationOptions: nothing here restates them."""
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -14,7 +13,7 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from . import _core
-from .files import write_manifest, write_text, write_with
+from .files import json_text, write_manifest, write_text, write_with
 from ._core import (CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, DEFAULT_RATE, PBC_OMEGA, Controller, Gait,
                     Model, SimulationOptions, Simulator, controller_gains, off_orbit_state, orbit_state, pbc_gains)
 
@@ -82,7 +81,7 @@ class SimulationResult:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         (out / "manifest.json").unlink(missing_ok=True)  # the directory is incomplete until it is rewritten
-        files = [write_text(out / "summary.json", json.dumps(self.summary(), indent=2) + "\n"),
+        files = [write_text(out / "summary.json", json_text(self.summary())),
                  write_with(out / "trajectory.npz", lambda tmp: np.savez(
                      tmp, t=self.t, q=self.q, dq=self.dq, u=self.u, step=self.step, lyapunov=self.lyapunov,
                      hip_x=self.hip_x))]

@@ -222,3 +222,14 @@ def test_reproduce_soft_contact_section_comes_from_the_run(quick):
             assert f"T {np.mean(w['periods'][-5:]):.4f} s, S {np.mean(w['lengths'][-5:]):.4f} m" in section
     for w in soft["softness"]:
         assert f"| {w['controller']} | {1000 * w['time_constant']:g} ms |" in section
+
+
+def test_every_json_reproduce_writes_is_strict(quick):
+    out, _ = quick
+    files = list(out.rglob("*.json"))
+    assert out / "manifest.json" in files and out / "summary.json" in files
+    for f in files:
+        json.loads(f.read_text(), parse_constant=lambda c: pytest.fail(f"{f} holds {c}"))
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["complete"] and "report.md" in manifest["files"] and "summary.json" in manifest["files"]
+
