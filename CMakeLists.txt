@@ -7,7 +7,13 @@ project(bipedpbc VERSION ${BIPEDPBC_VERSION} LANGUAGES CXX)
 
 option(BIPEDPBC_BUILD_PYTHON "Build the pybind11 extension bipedpbc._core" OFF)
 option(BIPEDPBC_BUILD_FMU "Build the FMI 2.0 co-simulation unit" OFF)
-option(BIPEDPBC_BUILD_TESTS "Build the GoogleTest suite" ON)
+# The test suite by default only when this is the top-level project (not inside a consumer's build).
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(_bipedpbc_top_level ON)
+else()
+  set(_bipedpbc_top_level OFF)
+endif()
+option(BIPEDPBC_BUILD_TESTS "Build the GoogleTest suite" ${_bipedpbc_top_level})
 option(BIPEDPBC_BUILD_BENCHMARKS "Build the C++ benchmarks" OFF)
 
 set(CMAKE_CXX_STANDARD 17)

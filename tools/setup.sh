@@ -31,4 +31,7 @@ fi
   | grep -v '^WARNING: Location' || true
 echo "setup: building and installing bipedpbc into .venv (C++ core and FMU, about two minutes)"
 .venv/bin/python -m pip install -q --no-build-isolation ".[test,mujoco]" 2>&1 | grep -v '^WARNING: Location' || true
+# The C++ library for C++ consumers too (find_package(bipedpbc) with CMAKE_PREFIX_PATH=.venv):
+# headers, archive and CMake package of the same build, installed into the venv's prefix.
+.venv/bin/cmake --install "$(ls -d build/py-*/ | head -n 1)" --component cpp --prefix .venv >/dev/null
 .venv/bin/python -c 'import bipedpbc; print("setup: bipedpbc", bipedpbc.__version__, "ready")'
