@@ -40,6 +40,10 @@ def _default_gait() -> Gait:
         return Gait.load(path)  # Gait.default() (bound in _core) calls this
 
 
+from . import _repr  # noqa: E402
+
+_repr.install()
+
 from .simulation import (  # noqa: E402
     CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, CONTROLLERS, DEFAULT_RATE, REGISTRY, SimulationResult,
     controller_gains, make_controller, off_orbit_state, orbit_state, simulate)

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from ._core import MAX_DELAY_SAMPLES, MAX_STEPS, Error, Model, Parameters, SimulationOptions
+from ._core import (CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, DEFAULT_RATE, MAX_DELAY_SAMPLES, MAX_STEPS, Error,
+                    Model, Parameters, SimulationOptions)
 from .files import json_text
 from .simulation import CONTROLLERS, REGISTRY, SIMULATORS
 
@@ -104,21 +105,35 @@ def cmd_design_gait(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from . import Gait, make_controller, off_orbit_state, orbit_state, simulate
+    from . import Gait, controller_gains, make_controller, off_orbit_state, orbit_state, simulate
     from .plots import case_study_figures
 
     gait = Gait.load(args.gait) if args.gait else Gait.default()
-    plant = Model(gait.parameters)
-    controller_model = plant
+    # The plant: the robot the gait was designed for, or the --parameters file's (same lengths).
+    plant = Model(Parameters.load(args.parameters)) if args.parameters else Model(gait.parameters)
+    controller_model = Model(gait.parameters)
     if args.uncertainty:
         from .studies import uncertain_model
-        controller_model = uncertain_model(gait.parameters, args.uncertainty, args.seed)
+        controller_model = uncertain_model(gait.parameters, args.uncertainty, args.seed, args.distribution)
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise ValueError(f"--out {args.out} is a file; give a folder (it is created if missing)")
-    controller = make_controller(args.controller, controller_model, gait)
-    x0 = orbit_state(plant, gait) if args.start == "orbit" else off_orbit_state(plant, gait)
+    gains = controller_gains(args.controller, gait, args.rate)
+    spec = next(s for s in REGISTRY if s["name"] == args.controller)
+    for name in ("R1", "R2", "Kp", "Kd"):
+        value = getattr(args, name)
+        if value is not None:
+            if name not in spec["gains"]:
+                raise ValueError(f"--{name}: {args.controller} has no gain {name}; its gains are "
+                                 f"{', '.join('--' + g for g in spec['gains'])}")
+            gains[name] = value
+    controller = make_controller(args.controller, controller_model, gait, **gains)
+    if args.start == "orbit":
+        x0 = orbit_state(plant, gait)
+    else:
+        x0 = off_orbit_state(plant, gait, q_offset=args.q_offset, velocity_scale=args.velocity_scale)
     result = simulate(controller, *x0, plant=plant, steps=args.steps, control_period=args.control_period,
-                      simulator=args.simulator, **hardware_conditions(args))
+                      unilateral_contact=not args.no_contact_check, simulator=args.simulator,
+                      **hardware_conditions(args))
     out = result.save(args.out)
     if not args.no_figures:
         case_study_figures(result, controller, plant, out)
@@ -165,6 +180,13 @@ def add_hardware_flags(p) -> None:
                    help=f"corner of the filtered velocity [rad/s] (default {sense.velocity_cutoff:.4g})")
 
 
+def cmd_params(args) -> int:
+    """Writes the default (RABBIT) parameter file, the format --parameters and bp.Parameters.load read."""
+    _model(args).parameters.save(args.out)
+    print(f"wrote {args.out}")
+    return 0
+
+
 def cmd_fmu(args) -> int:
     from .fmu import write_fmu
 
@@ -201,7 +223,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=_number("step count", 1, MAX_STEPS, integer=True), default=_DEFAULTS.steps, help=f"steps to walk (default {_DEFAULTS.steps})")
     p.add_argument("--uncertainty", type=_number("fraction", 0, 0.99), default=0.0, metavar="D",
                    help="relative error of the controller's model parameters (e.g. 0.4)")
-    p.add_argument("--seed", type=SEED, default=0, metavar="K", help="seed of the uncertainty draw")
+    p.add_argument("--seed", type=SEED, default=0, metavar="K", help="seed of the uncertainty draw (default 0)")
+    p.add_argument("--distribution", choices=["signs", "uniform"], default="signs",
+                   help="how the uncertainty draws s_i (docs/uncertainty.md; default signs)")
+    p.add_argument("--parameters", metavar="FILE",
+                   help="the plant's parameter file (`bipedpbc params` writes one; default: the gait's robot)")
+    gains = p.add_argument_group("gains (scalars times I; default: the registry's, from --rate)")
+    gains.add_argument("--rate", type=POSITIVE, default=DEFAULT_RATE, metavar="PER_S",
+                       help=f"the law's tuning rate: R1 = R2 = r I for ida-pbc, the pole frequency omega for the "
+                            f"others (default {DEFAULT_RATE:g})")
+    for name, meaning in (("R1", "IDA-PBC"), ("R2", "IDA-PBC"), ("Kp", "pbc, io-lin, pd"), ("Kd", "pbc, io-lin, pd")):
+        gains.add_argument(f"--{name}", type=POSITIVE, default=None, metavar="K", help=f"{name} = K I ({meaning})")
+    p.add_argument("--no-contact-check", action="store_true",
+                   help="a stance foot that would pull on the ground is not a fall (the paper's setting)")
+    p.add_argument("--q-offset", type=float, nargs=4, default=list(CASE_STUDY_Q_OFFSET), metavar="RAD",
+                   help=f"case-study start: joints off the gait at theta+ (default {' '.join(map(str, CASE_STUDY_Q_OFFSET))})")
+    p.add_argument("--velocity-scale", type=POSITIVE, default=CASE_STUDY_VELOCITY_SCALE, metavar="F",
+                   help=f"case-study start: the orbit's velocity times F (default {CASE_STUDY_VELOCITY_SCALE:g})")
     p.add_argument("--control-period", type=NON_NEGATIVE, default=_DEFAULTS.control_period,
                    help=f"zero-order hold [s]; 0 = continuous (default {_DEFAULTS.control_period})")
     p.add_argument("--gait", metavar="FILE", help="gait file (default: the shipped RABBIT gait)")
@@ -215,6 +253,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output folder")
     add_hardware_flags(p)
     p.set_defaults(func=cmd_simulate)
+    p = with_params(sub.add_parser("params", help="write a parameter file (RABBIT's, or --parameters' own)"))
+    p.add_argument("--out", default="robot.json", help="output file (default robot.json)")
+    p.set_defaults(func=cmd_params)
     p = sub.add_parser("fmu", help="write the closed-loop walker FMU (FMI 2.0 co-simulation)")
     p.add_argument("--out", default="BipedWalker.fmu", help="file or folder (default BipedWalker.fmu)")
     p.set_defaults(func=cmd_fmu)

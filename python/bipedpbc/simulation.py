@@ -62,6 +62,10 @@ class SimulationResult:
     saturated_fraction: float = 0.0   # share of the instants with some joint at the torque limit
     settings: dict = field(default_factory=dict)
 
+    def __repr__(self) -> str:
+        return (f"SimulationResult({self.status}, {self.controller}, {len(self.steps)} steps, "
+                f"{self.t[-1] if len(self.t) else 0.0:.3f} s, {len(self.t)} samples, peak torque {self.peak_torque:.1f} N m)")
+
     def summary(self) -> dict:
         """The content of summary.json."""
         return {

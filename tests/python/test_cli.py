@@ -70,3 +70,44 @@ def test_simulate_on_mujoco(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "completed" and summary["settings"]["simulator"] == "mujoco"
     assert "stance_slip" in summary["steps"][0] and summary["settings"]["contact"]["timestep"] == 2.5e-4
+
+
+def test_params_writes_a_file_that_loads_back_and_simulate_uses_it(tmp_path):
+    path = tmp_path / "robot.json"
+    run("params", "--out", str(path))
+    p = bp.Parameters.load(path)
+    assert p.to_json() == bp.Parameters.rabbit().to_json()
+    out = tmp_path / "run"
+    run("simulate", "--parameters", str(path), "--controller", "io-lin", "--Kp", "22500", "--Kd", "300", "--steps", "2",
+        "--no-figures", "--out", str(out))
+    g = bp.Gait.default()
+    ref = bp.simulate(bp.make_controller("io-lin", bp.Model(g.parameters), g, Kp=22500.0, Kd=300.0), steps=2)
+    assert json.loads((out / "summary.json").read_text())["steps"][-1]["period"] == ref.steps[-1]["period"]
+
+
+def test_simulate_takes_gains_uncertainty_contact_check_and_start_from_the_command_line(tmp_path):
+    out = tmp_path / "run"
+    run("simulate", "--rate", "150", "--uncertainty", "0.3", "--distribution", "uniform", "--seed", "5",
+        "--no-contact-check", "--q-offset", "0.01", "-0.01", "0.02", "0.03", "--velocity-scale", "0.95", "--steps", "2",
+        "--no-figures", "--out", str(out))
+    s = json.loads((out / "summary.json").read_text())
+    g = bp.Gait.default()
+    plant = bp.Model(g.parameters)
+    from bipedpbc.studies import uncertain_model
+    c = bp.make_controller("ida-pbc", uncertain_model(g.parameters, 0.3, 5, "uniform"), g,
+                           **bp.controller_gains("ida-pbc", g, 150.0))
+    ref = bp.simulate(c, *bp.off_orbit_state(plant, g, (0.01, -0.01, 0.02, 0.03), 0.95), steps=2,
+                      unilateral_contact=False)
+    assert s["settings"]["unilateral_contact"] is False
+    assert [x["period"] for x in s["steps"]] == [x["period"] for x in ref.steps]
+    r = run("simulate", "--R1", "100", "--controller", "pbc", "--out", str(tmp_path / "x"), check=False)
+    assert r.returncode == 2 and "pbc has no gain R1; its gains are --Kp, --Kd" in r.stderr
+
+
+def test_readable_reprs():
+    g = bp.Gait.default()
+    m = bp.Model(g.parameters)
+    assert repr(bp.Parameters.rabbit()).startswith("Parameters(torso=Link(mass=12,")
+    assert repr(bp.make_controller("ida-pbc", m, g)) == "IdaPbc(R1=200 I, R2=200 I)"
+    assert "T=0.5 s" in repr(g) and "control_period=0.001" in repr(bp.SimulationOptions())
+    assert "0x" not in repr(bp.simulate(bp.make_controller("pd", m, g), steps=1))
