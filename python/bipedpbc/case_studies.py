@@ -116,7 +116,8 @@ def case_study_2(outdir: Path, gait: Optional[Gait] = None, fractions=(0.1, 0.2,
                                        "pbc-weak": "fig8_pbc_weak_gains_40"}[name]
                 err = tracking_errors(controller, result.q, result.dq)
                 figs[fig] = lyapunov_figure(result, err["lyapunov"], outdir / f"{fig}.png",
-                                            f"Case study II, 40 % uncertainty: {name}").name
+                                            f"Case study II, 40 % uncertainty: {name}"
+                                            + ("" if unilateral_contact else " (without the contact check)")).name
                 # the impact values come from the runs' own records: the figure redraws them
         if beyond and not todo and failed < 2 and frac < 0.85:
             todo.append(frac + 0.1)

@@ -138,7 +138,9 @@ def cmd_simulate(args) -> int:
     if not args.no_figures:
         case_study_figures(result, controller, plant, out)
     last = result.steps[-1] if result.steps else None
-    print(f"{args.controller}: {result.status} ({result.reason}); {len(result.steps)} steps in {result.wall_time * 1e3:.0f} ms"
+    told = "" if result.status == "completed" else f" ({result.reason})"
+    print(f"{args.controller}: {result.status}{told}; {len(result.steps)} step{'s' if len(result.steps) != 1 else ''} "
+          f"in {result.wall_time * 1e3:.0f} ms"
           + (f"; last step T = {last['period']:.4f} s, S = {last['length']:.4f} m" if last else ""))
     print(f"peak torque {result.peak_torque:.1f} N m, peak |F_t|/F_n {result.peak_friction_ratio:.3f}, "
           f"saturated at {100 * result.saturated_fraction:.1f} % of the instants")

@@ -166,6 +166,24 @@ def _step_markers(ax, result, n_steps: int):
 
 
 LYAPUNOV_NAME = {"ida-pbc": "H_d", "pbc": "V", "io-lin": "|y|²"}
+# Units of the Lyapunov values: H_d = |w1|²/2 + |w2|²/2 mixes rad² and momenta in the T-scaled
+# coordinates (rad²), V is an energy (J), |y|² is rad².
+LYAPUNOV_UNIT = {"ida-pbc": "rad²", "pbc": "J", "io-lin": "rad²"}
+
+
+def _integer_ticks(ax) -> None:
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+
+
+def _note_fall(fig, result) -> None:
+    """A run that did not complete says so on its figure (and what exists is drawn)."""
+    if result.status != "completed":
+        end = result.t[-1] if len(result.t) else 0.0
+        fig.text(0.5, 0.01, f"{result.status} at t = {end:.3f} s after {len(result.steps)} "
+                 f"step{'s' if len(result.steps) != 1 else ''}: {result.reason}", ha="center", va="bottom",
+                 fontsize=8, color="tab:red", wrap=True)
 
 
 def lyapunov_figure(result, lyapunov: np.ndarray, path: Path, title: str, n_steps_shown: int = 4) -> Path:
@@ -173,12 +191,13 @@ def lyapunov_figure(result, lyapunov: np.ndarray, path: Path, title: str, n_step
     after every impact. The paper's Figs. 4, 7 and 8."""
     plt = _pyplot()
     lname = LYAPUNOV_NAME.get(result.controller, "Lyapunov")
+    unit = LYAPUNOV_UNIT.get(result.controller, "")
     sel = _first_steps(result, n_steps_shown)
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     axes[0].semilogy(result.t[sel], np.maximum(lyapunov[sel], 1e-30), color="tab:blue")
     _step_markers(axes[0], result, n_steps_shown)
     axes[0].set_xlabel("t [s]")
-    axes[0].set_ylabel(lname)
+    axes[0].set_ylabel(f"{lname} [{unit}]" if unit else lname)
     axes[0].set_title(f"(a) {lname}, first {n_steps_shown} steps")
     idx = np.arange(1, len(result.steps) + 1)
     after = [max(s["lyapunov_at_impact"], 1e-30) for s in result.steps]
@@ -186,13 +205,20 @@ def lyapunov_figure(result, lyapunov: np.ndarray, path: Path, title: str, n_step
     axes[1].semilogy(idx, after, "o-", color="tab:blue", label="right after the impact")
     axes[1].semilogy(idx, before, "s--", color="tab:orange", ms=4, label="right before")
     axes[1].set_xlabel("impact")
-    axes[1].set_ylabel(lname)
+    axes[1].set_ylabel(f"{lname} [{unit}]" if unit else lname)
     axes[1].set_title(f"(b) {lname} at each impact")
-    axes[1].legend(fontsize=8)
+    if result.steps:
+        axes[1].legend(fontsize=8)
+    else:
+        axes[1].text(0.5, 0.5, "no impact: the run ended before the first", ha="center", transform=axes[1].transAxes)
+        axes[1].set_xticks([])
+        axes[1].set_yticks([])
+    _integer_ticks(axes[1])
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.suptitle(title)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    _note_fall(fig, result)
     _savefig(fig, path, 110)
     plt.close(fig)
     return Path(path)
@@ -216,7 +242,8 @@ def case_study_figures(result, controller, model: Model, outdir: Path, prefix: s
     paths = {}
 
     def save(fig, name):
-        fig.tight_layout()
+        fig.tight_layout(rect=(0, 0.05, 1, 1))
+        _note_fall(fig, result)
         paths[name] = outdir / f"{prefix}{name}.png"
         _savefig(fig, paths[name], 110)
         plt.close(fig)
@@ -234,21 +261,21 @@ def case_study_figures(result, controller, model: Model, outdir: Path, prefix: s
     fig.suptitle(f"{head}limit cycles of q1 and q5 ({result.controller})")
     save(fig, "fig2_limit_cycles")
 
-    # Fig. 3: period and length per step
+    # Fig. 3: period and length per step, as deviations from the gait's (they are tiny after a few steps)
     idx = np.arange(1, len(result.steps) + 1)
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
-    axes[0].bar(idx, [s["period"] for s in result.steps], color="tab:blue")
-    axes[0].axhline(gait.period, color="r", lw=1.5)
-    axes[0].set_ylabel("step period T [s]")
-    axes[1].bar(idx, [s["length"] for s in result.steps], color="tab:blue")
-    axes[1].axhline(gait.step_length, color="r", lw=1.5)
-    axes[1].set_ylabel("step length S [m]")
+    axes[0].bar(idx, [1e3 * (s["period"] - gait.period) for s in result.steps], color="tab:blue")
+    axes[0].set_ylabel(f"T − {gait.period:.3g} s [ms]")
+    axes[1].bar(idx, [1e3 * (s["length"] - gait.step_length) for s in result.steps], color="tab:blue")
+    axes[1].set_ylabel(f"S − {gait.step_length:.3g} m [mm]")
     for ax in axes:
+        ax.axhline(0.0, color="r", lw=1.2)
         ax.set_xlabel("step")
         ax.grid(alpha=0.3, axis="y")
-    lo = min(s["period"] for s in result.steps) if result.steps else gait.period
-    axes[0].set_ylim(min(lo, gait.period) * 0.9, None)
-    axes[1].set_ylim(gait.step_length * 0.8, None)
+        _integer_ticks(ax)
+        if not result.steps:
+            ax.text(0.5, 0.5, "no completed step", ha="center", transform=ax.transAxes)
+            ax.set_xticks([])
     fig.suptitle(f"{head}step period and length ({result.controller})")
     save(fig, "fig3_period_length")
 
@@ -267,12 +294,15 @@ def case_study_figures(result, controller, model: Model, outdir: Path, prefix: s
             axes[0].plot(result.t[sel], data[sel, i], lw=1, label=f"{sym}{i + 1}")
         _step_markers(axes[0], result, n_steps_shown)
         axes[0].set_xlabel("t [s]")
+        axes[0].set_ylabel(f"{sym} [{'rad' if key == 'q_tilde' else 'T-scaled momentum'}]")
         axes[0].set_title(f"(a) {sym}, first {n_steps_shown} steps")
         axes[0].legend(fontsize=8)
         # norm at each impact (post-impact sample: the first sample of each new step)
         post = [np.flatnonzero(result.step == k + 1)[0] for k in range(len(result.steps)) if np.any(result.step == k + 1)]
         axes[1].semilogy(np.arange(1, len(post) + 1), np.maximum(np.linalg.norm(data[post], axis=1), 1e-30), "o-")
         axes[1].set_xlabel("impact")
+        axes[1].set_ylabel(f"|{sym}|")
+        _integer_ticks(axes[1])
         axes[1].set_title(f"(b) |{sym}| right after each impact")
         for ax in axes:
             ax.grid(alpha=0.3)
@@ -394,7 +424,7 @@ def walking_animation(result, model: Model, path: Path, fps: int = 25, seconds: 
         ax.axhline(0, color="k", lw=1)
         ax.set_xlim(foot_x[i] - 1.0, foot_x[i] + 1.5)
         ax.set_ylim(-0.05, 1.5)
-        ax.set_title(f"t = {t[i]:.2f} s, step {result.step[i] + 1}")
+        ax.set_title(f"{result.controller}: t = {t[i]:.2f} s, step {result.step[i] + 1} of {len(result.steps)}")
         ax.set_xlabel("x [m]")
 
     anim = FuncAnimation(fig, draw, frames=len(frames))

@@ -27,9 +27,11 @@ def _describe(r):
                 f"S by {100 * r['length_error']:.1f} %, Lyapunov value settled: {r['lyapunov_settled']})")
     if r["success"]:
         inc = r["increases_at_impacts"]
-        return f"walks 20 steps; Lyapunov value at impacts rises at {len(inc)} of 19 impacts" if inc else \
-            "walks 20 steps; Lyapunov value at impacts never rises"
-    return f"{r['status']} after {r['steps']} steps ({r['reason']})"
+        n = r["steps"] - 1
+        return (f"walks {r['steps']} steps and settles on the gait; its Lyapunov value right after an impact is higher "
+                f"than after the previous one at {len(inc)} of the {n} later impacts (it settles on a plateau, "
+                "not to zero)") if inc else f"walks {r['steps']} steps; its Lyapunov value after the impacts never rises"
+    return f"{r['status']} after {r['steps']} step{'s' if r['steps'] != 1 else ''} ({r['reason']})"
 
 
 def _short(reason: str) -> str:
@@ -242,6 +244,41 @@ Step periods from the orbit, step by step (rigid / MuJoCo, the first {n}):
 """
 
 
+FIGURE_CAPTIONS = {
+    "fig2_limit_cycles": "limit cycles of q1 and q5 (the paper's Fig. 2)",
+    "fig3_period_length": "step period and length against the gait's (Fig. 3)",
+    "fig4_lyapunov": "the Lyapunov value in swing and at the impacts (Fig. 4)",
+    "fig5_q_tilde": "the output error q̃ (Fig. 5)", "fig6_p_tilde": "the momentum error p̃ (Fig. 6)",
+    "fig7_ida_pbc_40": "IDA-PBC at 40 % model error: H_d (Fig. 7)",
+    "fig8_pbc_40": "[6] at 40 % model error, tuned gains: V (Fig. 8)",
+    "fig8_pbc_weak_gains_40": "[6] at 40 % model error, weak gains: V (Fig. 8)",
+    "gait_constraints": "the gait's virtual constraints", "gait_torques": "the gait's torques on its orbit",
+    "gait_ground_reaction": "the gait's ground reaction and friction use", "gait_snapshots": "the gait, drawn",
+    "success_rate": "Monte-Carlo success rate against δ", "gain_map": "success over gain and δ (IDA-PBC)",
+    "success_ideal_vs_real": "success rate, ideal against real-robot conditions",
+    "rigid_vs_soft": "step periods and lengths, rigid against soft contact",
+}
+
+
+def figure_index(out: Path, shown: str) -> str:
+    """Every PNG under out that the report does not already show, with a one-line caption."""
+    lines = []
+    for path in sorted(out.rglob("*.png")):
+        rel = path.relative_to(out).as_posix()
+        if f"({rel})" in shown:
+            continue
+        stem = path.stem
+        where = "without the contact check: " if stem.startswith("no_contact_check_") else ""
+        stem = stem.removeprefix("no_contact_check_")
+        law = ""
+        if stem.startswith("cs1_"):
+            law, _, stem = stem[4:].partition("_fig")
+            stem = "fig" + stem
+            law = f"case study I, {law}: "
+        lines.append(f"- [{rel}]({rel}): {where}{law}{FIGURE_CAPTIONS.get(stem, stem.replace('_', ' '))}")
+    return "\n".join(lines)
+
+
 def render(s: dict, spec, files: dict, out: Path) -> str:
     """report.md from the summary (the content of summary.json), the success-rate sweep's
     SweepSpec and the files written ({label: path} under out)."""
@@ -293,7 +330,7 @@ def render(s: dict, spec, files: dict, out: Path) -> str:
         figs.append(f"![{name}](case_study_1/cs1_ida-pbc_{name}.png)")
     for k, v in cs2["figures"].items():
         figs.append(f"![{k}](case_study_2/{v})")
-    return f"""# bipedpbc reproduce{' (quick)' if s['quick'] else ''}
+    text = f"""# bipedpbc reproduce{' (quick)' if s['quick'] else ''}
 
 Made in {s['seconds']:.0f} s. Every number below is measured by this run; `summary.json` holds them all.
 
@@ -348,3 +385,4 @@ Restricted Poincaré map of the gait's hybrid zero dynamics: δ² = {s['gait']['
 
 ![walking](walking.gif)
 """
+    return text + "\n## Every other figure of this run\n\n" + figure_index(out, text) + "\n"

@@ -233,3 +233,11 @@ def test_every_json_reproduce_writes_is_strict(quick):
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["complete"] and "report.md" in manifest["files"] and "summary.json" in manifest["files"]
 
+
+
+def test_report_links_every_figure_and_says_why_a_run_fell(quick):
+    out, report = quick
+    text = report.read_text()
+    for png in out.rglob("*.png"):
+        assert f"]({png.relative_to(out).as_posix()})" in text, png
+    assert "after 1 steps" not in text and "completed (completed" not in text
