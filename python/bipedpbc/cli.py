@@ -197,6 +197,8 @@ def cmd_fmu(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .gait_design import DesignSpec
+
     ap = argparse.ArgumentParser(prog="bipedpbc", description=__doc__)
     ap.add_argument("--version", action="version", version=f"bipedpbc {__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -212,10 +214,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="robot.png")
     p.set_defaults(func=cmd_draw)
     p = with_params(sub.add_parser("design-gait", help="optimize an HZD gait (Bezier virtual constraints)"))
-    p.add_argument("--period", type=POSITIVE, default=0.5, help="step period T [s] (default 0.5)")
-    p.add_argument("--length", type=POSITIVE, default=0.4, help="step length S [m] (default 0.4)")
-    p.add_argument("--max-torque", type=POSITIVE, default=150.0, help="joint torque limit [N m]")
-    p.add_argument("--friction", type=POSITIVE, default=0.6, help="friction coefficient mu")
+    spec = DesignSpec()
+    p.add_argument("--period", type=POSITIVE, default=spec.period, help=f"step period T [s] (default {spec.period:g})")
+    p.add_argument("--length", type=POSITIVE, default=spec.step_length,
+                   help=f"step length S [m] (default {spec.step_length:g})")
+    p.add_argument("--max-torque", type=POSITIVE, default=spec.max_torque,
+                   help=f"joint torque limit [N m] (default {spec.max_torque:g})")
+    p.add_argument("--friction", type=POSITIVE, default=spec.friction,
+                   help=f"friction coefficient mu (default {spec.friction:g})")
     p.add_argument("--max-iter", type=_number("iteration count", 1, 100000, integer=True), default=300, help="SLSQP iterations per attempt")
     p.add_argument("--out", default="gait.json", help="output gait file (default gait.json)")
     p.set_defaults(func=cmd_design_gait)

@@ -382,8 +382,10 @@ def rigid_vs_soft_figure(walks: Sequence[dict], gait, path: Path) -> Path:
     return _save(fig, Path(path))
 
 
-def gain_map_figure(rates: dict, controller: str, path: Path, gain_label: str = "R1 = R2 = r") -> Path:
-    """Success rate over (gain, uncertainty) for one controller, as a heat map."""
+def gain_map_figure(rates: dict, controller: str, path: Path, gain_label: str = "R1 = R2 = r", draws: int = 0,
+                    note: str = "") -> Path:
+    """Success rate over (gain, uncertainty) for one controller, as a heat map; each cell's text
+    in black or white, whichever reads on its colour; `draws` per cell and a `note` under it."""
     plt = _pyplot()
     gains = sorted({g for c, g, _ in rates if c == controller})
     fracs = sorted({f for c, _, f in rates if c == controller})
@@ -394,12 +396,16 @@ def gain_map_figure(rates: dict, controller: str, path: Path, gain_label: str = 
     ax.set_yticks(range(len(gains)), [f"{g:g}" for g in gains])
     for i in range(len(gains)):
         for j in range(len(fracs)):
-            ax.text(j, i, f"{100 * grid[i, j]:.0f}", ha="center", va="center", color="w", fontsize=8)
+            light = not np.isnan(grid[i, j]) and grid[i, j] > 0.6  # viridis is light (yellow) at the top
+            ax.text(j, i, f"{100 * grid[i, j]:.0f} %", ha="center", va="center", color="k" if light else "w",
+                    fontsize=9, fontweight="bold")
     ax.set_xlabel("model uncertainty δ [%]")
     ax.set_ylabel(gain_label)
-    ax.set_title(f"{controller}: success rate [%]")
-    fig.colorbar(im, ax=ax)
-    fig.tight_layout()
+    ax.set_title(f"{controller}: success rate" + (f", {draws} draw{'s' if draws != 1 else ''} per cell" if draws else ""))
+    fig.colorbar(im, ax=ax, label="success [%]")
+    fig.tight_layout(rect=(0, 0.08 if note else 0, 1, 1))
+    if note:
+        fig.text(0.5, 0.01, note, ha="center", va="bottom", fontsize=7, wrap=True)
     _savefig(fig, path, 110)
     plt.close(fig)
     return Path(path)

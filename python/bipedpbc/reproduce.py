@@ -61,7 +61,11 @@ def reproduce(out: Path, quick: bool = False, scheduler: Optional[str] = None, w
     rates, grates = success_rates(rows), success_rates(grows)
     files["sweep plot"] = success_rate_figure(rates, sweeps / "success_rate.png",
                                               f"Success rate, {spec.draws} draws per δ ({spec.distribution})")
-    files["gain map plot"] = gain_map_figure(grates, "ida-pbc", sweeps / "gain_map.png")
+    # Why a cell fails, in its own words: the most common reason of the runs at the largest gain and δ = 0.
+    top = max(gspec.gains)
+    fails = [r["reason"] for r in grows if r["gain"] == top and r["fraction"] == 0.0 and not r["success"]]
+    note = f"r = {top:g} at δ = 0: {max(set(fails), key=fails.count)}" if fails else ""
+    files["gain map plot"] = gain_map_figure(grates, "ida-pbc", sweeps / "gain_map.png", draws=gspec.draws, note=note)
 
     say("[7/8] walking animation")
     result = simulate(make_controller("ida-pbc", model, gait), steps=4 if quick else 8)

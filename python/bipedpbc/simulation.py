@@ -125,6 +125,17 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
     measured closest to the rigid model)."""
     if simulator not in SIMULATORS:
         raise ValueError(f"simulator must be one of {', '.join(SIMULATORS)}, got {simulator!r}")
+    if not isinstance(controller, Controller):
+        raise TypeError(f"simulate: controller must be a bp.Controller, got {type(controller).__name__}")
+    for name, value in (("steps", steps), ("delay_samples", delay_samples), ("noise_seed", noise_seed)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            raise TypeError(f"simulate: {name} must be an integer, got {value!r}")
+    for name, value in (("control_period", control_period), ("rtol", rtol), ("atol", atol), ("friction", friction),
+                        ("torque_limit", torque_limit), ("rate_limit", rate_limit),
+                        ("motor_time_constant", motor_time_constant), ("encoder_resolution", encoder_resolution),
+                        ("noise_std", noise_std), ("velocity_cutoff", velocity_cutoff)):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+            raise TypeError(f"simulate: {name} must be a number, got {value!r}")
     gait = controller.gait
     plant = plant or Model(gait.parameters)
     if q0 is None or dq0 is None:

@@ -111,3 +111,16 @@ def test_readable_reprs():
     assert repr(bp.make_controller("ida-pbc", m, g)) == "IdaPbc(R1=200 I, R2=200 I)"
     assert "T=0.5 s" in repr(g) and "control_period=0.001" in repr(bp.SimulationOptions())
     assert "0x" not in repr(bp.simulate(bp.make_controller("pd", m, g), steps=1))
+
+
+def test_wrong_python_calls_get_one_line_messages():
+    g = bp.Gait.default()
+    c = bp.make_controller("ida-pbc", bp.Model(g.parameters), g)
+    for kwargs, words in (({"steps": 2.5}, "steps must be an integer, got 2.5"),
+                          ({"control_period": "1ms"}, "control_period must be a number"),
+                          ({"simulator": "ode"}, "simulator must be one of rigid, mujoco")):
+        with pytest.raises((TypeError, ValueError)) as e:
+            bp.simulate(c, **kwargs)
+        assert words in str(e.value) and "\n" not in str(e.value)
+    with pytest.raises(TypeError, match="controller must be a bp.Controller"):
+        bp.simulate("ida-pbc")
