@@ -21,8 +21,13 @@ target_link_libraries(bipedpbc_tests PRIVATE bipedpbc::bipedpbc GTest::gtest_mai
 target_compile_options(bipedpbc_tests PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
 # One ctest test per TEST(); each runs in its own process, so an Eigen malloc-guard abort
 # fails only that test. The slowest, the tolerance scan of the simulator, takes 0.5 s in Release
-# and 60 s in a Debug build.
-gtest_discover_tests(bipedpbc_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 180)
+# and 60 s in a Debug build. A per-test TIMEOUT property wins over `ctest --timeout`, so the limits
+# are cache variables: tools/sanitize.sh raises them for its Debug ASan/UBSan build (10-30x slower).
+set(BIPEDPBC_TEST_TIMEOUT 180 CACHE STRING "ctest time limit of each GoogleTest test, in seconds")
+set(BIPEDPBC_TEST_DISCOVERY_TIMEOUT 60 CACHE STRING
+  "time limit of gtest_discover_tests' listing of bipedpbc_tests at build time, in seconds")
+gtest_discover_tests(bipedpbc_tests DISCOVERY_TIMEOUT ${BIPEDPBC_TEST_DISCOVERY_TIMEOUT}
+                     PROPERTIES TIMEOUT ${BIPEDPBC_TEST_TIMEOUT})
 
 # find_package(bipedpbc) from a clean prefix: install the cpp component of this build tree,
 # then configure, build and run examples/cpp with the same generator and compiler.
@@ -41,3 +46,10 @@ add_test(NAME example_find_package
     -Dnlohmann_json_DIR=${nlohmann_json_DIR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/example_find_package.cmake)
 set_tests_properties(example_find_package PROPERTIES TIMEOUT 300)
+# The example links the installed static library, so it needs the flags this tree was built with
+# (a sanitized libbipedpbc.a needs -fsanitize=... on the example's link line too). CMake takes
+# them from CXXFLAGS and LDFLAGS when it configures the example's fresh build directory.
+if(CMAKE_CXX_FLAGS OR CMAKE_EXE_LINKER_FLAGS)
+  set_property(TEST example_find_package APPEND PROPERTY ENVIRONMENT
+    "CXXFLAGS=${CMAKE_CXX_FLAGS}" "LDFLAGS=${CMAKE_EXE_LINKER_FLAGS}")
+endif()

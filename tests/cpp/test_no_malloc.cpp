@@ -16,7 +16,21 @@
 
 #include "test_util.hpp"
 
-#if defined(__GLIBC__)
+// Not under AddressSanitizer: ASan replaces the malloc family itself, and these definitions would
+// run before its runtime is initialised (the test executable crashes as early as test discovery).
+// Eigen's guard still covers Eigen's allocations there, since sanitizer builds are Debug builds.
+#if defined(__SANITIZE_ADDRESS__)  // GCC
+#define BIPEDPBC_ASAN 1
+#elif defined(__has_feature)  // Clang
+#if __has_feature(address_sanitizer)
+#define BIPEDPBC_ASAN 1
+#endif
+#endif
+#ifndef BIPEDPBC_ASAN
+#define BIPEDPBC_ASAN 0
+#endif
+
+#if defined(__GLIBC__) && !BIPEDPBC_ASAN
 #define BIPEDPBC_COUNT_MALLOC 1
 namespace {
 std::atomic<bool> g_counting{false};
@@ -116,7 +130,13 @@ static_assert(noexcept(std::declval<const IdaPbc&>().compute(kQ, kDq, std::declv
 static_assert(noexcept(std::declval<const PassivityHzd&>().compute(kQ, kDq, std::declval<ControlOutput&>())));
 static_assert(noexcept(std::declval<const IoLinearization&>().compute(kQ, kDq, std::declval<ControlOutput&>())));
 
-#if BIPEDPBC_COUNT_MALLOC
+#if !BIPEDPBC_COUNT_MALLOC
+TEST(NoMalloc, TheCounterSeesAllocations) {
+  GTEST_SKIP() << "the malloc counter is compiled out ("
+               << (BIPEDPBC_ASAN ? "AddressSanitizer build: ASan owns malloc" : "not glibc")
+               << "): the NoMalloc tests check only Eigen's guard, and that only with assertions on";
+}
+#else
 TEST(NoMalloc, TheCounterSeesAllocations) {
   // The detector itself works: a dynamic Eigen matrix must be counted.
   volatile int size = 20;  // opaque to the optimiser, so the allocation cannot be elided
