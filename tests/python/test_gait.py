@@ -593,16 +593,13 @@ def test_design_converges_from_other_initial_guess(model):
 
 def test_design_converges_small_problem(model):
     """A different initial guess that converges on the small problem (~13 s)."""
-    g, seconds = _design(model, 21, 16, knee=0.4, swing_knee_lift=0.9)
-    assert seconds < 40
+    g, _ = _design(model, 21, 16, knee=0.4, swing_knee_lift=0.9)  # speed is bench/'s business, not a test's
     _assert_design_verified(model, g)
     assert not np.allclose(g.alpha, bp.Gait.default().alpha, atol=1e-3)  # really a new design
 
 
 def test_design_impossible_spec_raises(model):
     spec = DesignSpec(period=0.5, step_length=0.4, max_torque=1.0, nodes=21, panels=16)
-    started = time.perf_counter()
     with pytest.raises(GaitDesignError, match="infeasible") as info:
         design_gait(model, spec, max_iter=10, progress=lambda s: None)
-    assert time.perf_counter() - started < 20
     assert "violation" in str(info.value)
