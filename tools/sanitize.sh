@@ -73,6 +73,9 @@ for lib in ${preload//:/ }; do
   [ -f "$lib" ] || { echo "sanitize: $cxx has no sanitizer runtime $lib" >&2; return 1; }
 done
 local py_asan="$asan_common:detect_leaks=0"
+# CPython's small-object allocator hides its blocks from ASan: use malloc for every object, so an
+# overrun of a buffer the module writes into (a NumPy array's or a Python object's) is seen.
+export PYTHONMALLOC=malloc
 
 # The typing stub (test_typing checks it) comes from the build's own rule, which imports the fresh
 # module with pybind11-stubgen, so it runs with the runtimes preloaded (nothing is compiled in

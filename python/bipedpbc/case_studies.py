@@ -109,7 +109,8 @@ def case_study_2(outdir: Path, gait: Optional[Gait] = None, fractions=(0.1, 0.2,
                          "lyapunov_at_impacts": lyap,
                          "increases_at_impacts": [i + 2 for i in range(len(lyap) - 1) if lyap[i + 1] > lyap[i] * 1.001]})
             failed += name != "pbc-weak" and not run["success"]
-            say(f"  case study II, {name:7s} at {100 * frac:3.0f} %: {run['status']}, {run['steps']} steps, "
+            check = "with the contact check" if unilateral_contact else "without the contact check (the paper's)"
+            say(f"  case study II {check}, {name:7s} at {100 * frac:3.0f} %: {run['status']}, {run['steps']} steps, "
                 f"success {run['success']}")
             if abs(frac - 0.4) < 1e-9:
                 fig = figure_prefix + {"ida-pbc": "fig7_ida_pbc_40", "pbc": "fig8_pbc_40",

@@ -124,3 +124,13 @@ def test_wrong_python_calls_get_one_line_messages():
         assert words in str(e.value) and "\n" not in str(e.value)
     with pytest.raises(TypeError, match="controller must be a bp.Controller"):
         bp.simulate("ida-pbc")
+
+
+@pytest.mark.parametrize("flags, words", [
+    (["--period", "0"], "argument --period: 0 is not a valid value: it must be > 0"),
+    (["--period", "nan"], "argument --period: nan is not a valid value"),
+    (["--length", "-0.5"], "argument --length: -0.5 is not a valid value"),
+])
+def test_design_gait_refuses_impossible_targets_at_once(flags, words):
+    r = run("design-gait", *flags, "--out", "/dev/null", check=False)
+    assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr
