@@ -11,7 +11,8 @@
 # dependencies). About 12 minutes on 2 cores from scratch (C++ build 4-6 min, C++ tests 20 s,
 # extension 2 min, Python tests 5 min); a rerun rebuilds only what changed.
 # Environment: SANITIZE_SKIP_PYTHON=1 runs step 1 only; SANITIZE_PYTEST_ARGS adds pytest arguments
-# (say "-k model" while debugging); SANITIZE_OPT=-O0 builds without optimisation (see below).
+# (say "-k model" while debugging); SANITIZE_OPT=-O0 builds without optimisation (see below);
+# SANITIZE_BUILD_DIR replaces build/asan.
 set -euo pipefail
 
 main() {
@@ -20,8 +21,14 @@ export PATH="$PWD/.venv/bin:$PATH"
 local jobs
 jobs=$(nproc 2>/dev/null || echo 2)
 [ "$jobs" -le 2 ] || jobs=2  # Debug+ASan objects and tests are memory-hungry; 2 is enough
-local build=build/asan
-local stage=$PWD/$build/site  # the importable package: python/bipedpbc + the sanitized _core
+local build=${SANITIZE_BUILD_DIR:-build/asan}
+mkdir -p "$build"
+build=$(cd "$build" && pwd)
+# One run at a time per build directory: a second run would relink the test executable under the
+# first one's ctest. It waits here instead.
+exec 9>"$build/.sanitize.lock"
+flock -n 9 || { echo "== sanitize: another run is using $build; waiting for it"; flock 9; }
+local stage=$build/site  # the importable package: python/bipedpbc + the sanitized _core
 # Debug keeps assertions (Eigen's malloc guard, eigen_assert) on. -O1, as the ASan manual advises:
 # Eigen at -O0 makes the C++ suite 25 times slower (430 s against 16 s on 2 cores) and the Python
 # suite with it, for no extra finding. SANITIZE_OPT=-O0 for a plain Debug build.
@@ -93,10 +100,9 @@ echo "== sanitize: Python extension build took $(( SECONDS - py_start )) s"
 
 echo "== sanitize: Python tests (pytest tests/python against the sanitized _core)"
 t=$SECONDS
-# Left out: wall-clock budgets of the plain build (the sanitized one is several times slower),
-# and test_packaging, which builds examples/cpp against the .venv's own uninstrumented C++ package.
+# Left out: test_packaging, which builds examples/cpp against the .venv's own uninstrumented C++
+# package (the C++ part above already builds and runs it sanitized).
 local skip=(
-  --deselect tests/python/test_gait.py::test_design_converges_small_problem  # "seconds < 40"
   --ignore=tests/python/test_packaging.py
 )
 # The tests must import the sanitized module, not the one installed in .venv.
