@@ -8,8 +8,8 @@
 # non-recoverable (and halt_on_error=1 for the rest). Leak checking is on for the C++ tests and off
 # under Python (CPython keeps its interned objects and module state to the end by design).
 # Run tools/setup.sh first (it makes .venv, with pybind11, pybind11-stubgen, pytest and the
-# dependencies). About 12 minutes on 2 cores from scratch (C++ build 4-6 min, C++ tests 20 s,
-# extension 2 min, Python tests 5 min); a rerun rebuilds only what changed.
+# dependencies). About 12-13 minutes on 2 cores from scratch (C++ build 4.5 min, C++ tests 20 s,
+# extension 2 min, Python tests 5-6 min); a rerun rebuilds only what changed.
 # Environment: SANITIZE_SKIP_PYTHON=1 runs step 1 only; SANITIZE_PYTEST_ARGS adds pytest arguments
 # (say "-k model" while debugging); SANITIZE_OPT=-O0 builds without optimisation (see below);
 # SANITIZE_BUILD_DIR replaces build/asan.
@@ -31,7 +31,7 @@ flock -n 9 || { echo "== sanitize: another run is using $build; waiting for it";
 local stage=$build/site  # the importable package: python/bipedpbc + the sanitized _core
 # Debug keeps assertions (Eigen's malloc guard, eigen_assert) on. -O1, as the ASan manual advises:
 # Eigen at -O0 makes the C++ suite 25 times slower (430 s against 16 s on 2 cores) and the Python
-# suite with it, for no extra finding. SANITIZE_OPT=-O0 for a plain Debug build.
+# suite with it (the C++ suite finds nothing more at -O0). SANITIZE_OPT=-O0 for a plain Debug build.
 local opt=${SANITIZE_OPT:--O1}
 local san="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
