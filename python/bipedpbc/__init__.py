@@ -45,11 +45,12 @@ from . import _repr  # noqa: E402
 _repr.install()
 
 from .simulation import (  # noqa: E402
-    CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, CONTROLLERS, DEFAULT_RATE, REGISTRY, SimulationResult,
+    CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, CONTROLLERS, DEFAULT_RATE, REGISTRY, Interrupted,
+    SimulationResult,
     controller_gains, make_controller, off_orbit_state, orbit_state, simulate)
 
 __all__ = ["ControlOutput", "Controller", "Error", "Gait", "HzdAnalysis", "IdaPbc", "ImpactResult", "IoLinearization",
            "Link", "Model", "Outcome", "OutputPd", "Parameters", "PassivityHzd", "PhForm", "SimulationOptions", "Simulator", "Status",
            "StepRecord", "ZeroDynamics", "__version__", "bezier", "CASE_STUDY_Q_OFFSET", "CASE_STUDY_VELOCITY_SCALE",
-           "CONTROLLERS", "DEFAULT_RATE", "REGISTRY", "SimulationResult", "controller_gains", "make_controller",
+           "CONTROLLERS", "DEFAULT_RATE", "Interrupted", "REGISTRY", "SimulationResult", "controller_gains", "make_controller",
            "off_orbit_state", "orbit_state", "simulate"]

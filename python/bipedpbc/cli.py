@@ -11,7 +11,7 @@ from . import __version__
 from ._core import (CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, DEFAULT_RATE, MAX_DELAY_SAMPLES, MAX_STEPS, Error,
                     Model, Parameters, SimulationOptions)
 from .files import json_text
-from .simulation import CONTROLLERS, REGISTRY, SIMULATORS
+from .simulation import CONTROLLERS, REGISTRY, SIMULATORS, Interrupted
 
 _DEFAULTS = SimulationOptions()  # the library's simulation defaults, shown in --help
 
@@ -131,6 +131,7 @@ def cmd_simulate(args) -> int:
         x0 = orbit_state(plant, gait)
     else:
         x0 = off_orbit_state(plant, gait, q_offset=args.q_offset, velocity_scale=args.velocity_scale)
+    print(f"simulating {args.controller}, {args.steps} steps on the {args.simulator} plant ...", flush=True)
     result = simulate(controller, *x0, plant=plant, steps=args.steps, control_period=args.control_period,
                       unilateral_contact=not args.no_contact_check, simulator=args.simulator,
                       **hardware_conditions(args))
@@ -284,8 +285,9 @@ def main(argv=None) -> int:
     except (Error, ValueError, OSError, ImportError) as e:
         print(f"bipedpbc {args.command}: error: {e}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:  # files already written are whole; the run's manifest is not written
-        print(f"bipedpbc {args.command}: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as e:  # files already written are whole; the run's manifest is not written
+        where = f" at t = {e.result.t[-1]:.3f} s" if isinstance(e, Interrupted) and len(e.result.t) else ""
+        print(f"bipedpbc {args.command}: interrupted{where}", file=sys.stderr)
         return 130
 
 

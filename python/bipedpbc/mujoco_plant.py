@@ -308,51 +308,57 @@ def simulate_mujoco(controller: Controller, q0, dq0, plant: Model, *, steps: int
     control("start")
     sample()
     next_k = 1
-    while status == "running":
-        if lag:
-            u = actuator.torque(d.time)
-        w.set_torque(u, stance)
-        mujoco.mj_step(m, d)  # its contact forces are those at the start of the step
-        swing_force, stance_force = w.foot_force(1 - stance), w.foot_force(stance)
-        if stance_force[1] > 0:
-            stats["peak_friction_ratio"] = max(stats["peak_friction_ratio"], abs(stance_force[0]) / stance_force[1])
-        current.peak_force = max(current.peak_force, stance_force[1])
-        current.slip = max(current.slip, abs(w.foot(stance)[0] - current.stance_x))
-        if swing_force[1] <= 0 and stance_force[1] <= 0:
-            current.airborne += contact.timestep
-        why = _fall(w, stance, plant, theta_floor, d.time - current.t_start, max_step)
-        if why:
-            status, reason = "fell", f"{why} at t = {d.time:.4f} s in step {len(step_records)}"
-            mujoco.mj_forward(m, d)
-            sample()
-            break
-        ahead = w.foot(1 - stance)[0] > w.foot(stance)[0]
-        if swing_force[1] > contact.touchdown_force and ahead and d.time - current.t_start > 0.2 * gait.period:
-            mujoco.mj_forward(m, d)
-            q_minus, dq_minus = w.read(stance)
-            before = controller.compute(q_minus, dq_minus).lyapunov
-            step_records.append({
-                "index": len(step_records), "t_start": current.t_start, "t_impact": d.time,
-                "period": d.time - current.t_start, "length": w.foot(1 - stance)[0] - w.foot(stance)[0],
-                "lyapunov_before_impact": before, "impulse": [0.0, 0.0], "liftoff_velocity": [0.0, 0.0],
-                "q_minus": q_minus.tolist(), "dq_minus": dq_minus.tolist(), "peak_stance_force": current.peak_force,
-                "stance_slip": current.slip, "airborne": current.airborne})
-            sample()
-            stance = 1 - stance
-            current = _Step(d.time, w.foot(stance)[0])
-            if actuator is not None:
-                actuator.impact()
-            control("impact")
-            step_records[-1]["lyapunov_at_impact"] = lyap
-            sample()
-            if len(step_records) >= steps:
-                status, reason = "completed", f"completed {steps} steps"
+    try:
+        while status == "running":
+            if lag:
+                u = actuator.torque(d.time)
+            w.set_torque(u, stance)
+            mujoco.mj_step(m, d)  # its contact forces are those at the start of the step
+            swing_force, stance_force = w.foot_force(1 - stance), w.foot_force(stance)
+            if stance_force[1] > 0:
+                stats["peak_friction_ratio"] = max(stats["peak_friction_ratio"], abs(stance_force[0]) / stance_force[1])
+            current.peak_force = max(current.peak_force, stance_force[1])
+            current.slip = max(current.slip, abs(w.foot(stance)[0] - current.stance_x))
+            if swing_force[1] <= 0 and stance_force[1] <= 0:
+                current.airborne += contact.timestep
+            why = _fall(w, stance, plant, theta_floor, d.time - current.t_start, max_step)
+            if why:
+                status, reason = "fell", f"{why} at t = {d.time:.4f} s in step {len(step_records)}"
+                mujoco.mj_forward(m, d)
+                sample()
                 break
-        if d.time >= next_k * control_period - 0.5 * contact.timestep:
-            mujoco.mj_forward(m, d)  # the sensors at this instant
-            control("grid")
-            sample()
-            next_k += 1
+            ahead = w.foot(1 - stance)[0] > w.foot(stance)[0]
+            if swing_force[1] > contact.touchdown_force and ahead and d.time - current.t_start > 0.2 * gait.period:
+                mujoco.mj_forward(m, d)
+                q_minus, dq_minus = w.read(stance)
+                before = controller.compute(q_minus, dq_minus).lyapunov
+                step_records.append({
+                    "index": len(step_records), "t_start": current.t_start, "t_impact": d.time,
+                    "period": d.time - current.t_start, "length": w.foot(1 - stance)[0] - w.foot(stance)[0],
+                    "lyapunov_before_impact": before, "impulse": [0.0, 0.0], "liftoff_velocity": [0.0, 0.0],
+                    "q_minus": q_minus.tolist(), "dq_minus": dq_minus.tolist(), "peak_stance_force": current.peak_force,
+                    "stance_slip": current.slip, "airborne": current.airborne})
+                sample()
+                stance = 1 - stance
+                current = _Step(d.time, w.foot(stance)[0])
+                if actuator is not None:
+                    actuator.impact()
+                control("impact")
+                step_records[-1]["lyapunov_at_impact"] = lyap
+                sample()
+                if len(step_records) >= steps:
+                    status, reason = "completed", f"completed {steps} steps"
+                    break
+            if d.time >= next_k * control_period - 0.5 * contact.timestep:
+                mujoco.mj_forward(m, d)  # the sensors at this instant
+                control("grid")
+                sample()
+                next_k += 1
+    except KeyboardInterrupt:  # stop between two MuJoCo steps; what is recorded is whole
+        status, reason = "interrupted", f"interrupted (Ctrl-C) at t = {d.time:.4f} s in step {len(step_records)}"
+        whole = min(len(v) for v in rec.values())  # a sample cut in half is dropped
+        for v in rec.values():
+            del v[whole:]
     wall = time.perf_counter() - started
     arr = lambda key, n: np.array(rec[key], float).reshape(-1, n) if n else np.array(rec[key], float)  # noqa: E731
     return dict(status=status, reason=reason, t=arr("t", 0), q=arr("q", 5), dq=arr("dq", 5), u=arr("u", 4),

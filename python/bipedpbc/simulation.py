@@ -28,8 +28,8 @@ STEP_KEYS = ("index", "period", "length", "lyapunov_at_impact", "lyapunov_before
 _DEFAULTS = SimulationOptions()
 _ACT, _SENSE = _DEFAULTS.actuators, _DEFAULTS.sensing
 
-__all__ = ["CASE_STUDY_Q_OFFSET", "CASE_STUDY_VELOCITY_SCALE", "CONTROLLERS", "DEFAULT_RATE", "PBC_OMEGA", "REGISTRY",
-           "SimulationResult", "controller_gains", "make_controller", "off_orbit_state", "orbit_state", "pbc_gains",
+__all__ = ["CASE_STUDY_Q_OFFSET", "CASE_STUDY_VELOCITY_SCALE", "CONTROLLERS", "DEFAULT_RATE", "Interrupted", "PBC_OMEGA",
+           "REGISTRY", "SimulationResult", "controller_gains", "make_controller", "off_orbit_state", "orbit_state", "pbc_gains",
            "simulate"]
 
 
@@ -41,7 +41,7 @@ def make_controller(name: str, model: Model, gait: Gait, **gains) -> Controller:
 
 @dataclass
 class SimulationResult:
-    status: str                  # completed, fell, invalid_impact, solver_failure
+    status: str                  # completed, fell, invalid_impact, solver_failure; interrupted (see Interrupted)
     reason: str
     controller: str
     t: np.ndarray
@@ -93,6 +93,15 @@ class SimulationResult:
         return out
 
 
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C during `simulate`: still a KeyboardInterrupt (a loop of runs stops), carrying the
+    run so far as `.result` (status "interrupted"), as whole as any other result."""
+
+    def __init__(self, result: SimulationResult):
+        super().__init__(result.reason)
+        self.result = result
+
+
 def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model] = None,
              steps: int = _DEFAULTS.steps, control_period: float = _DEFAULTS.control_period,
              rtol: float = _DEFAULTS.rtol, atol: float = _DEFAULTS.atol,
@@ -122,7 +131,10 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
 
     simulator="mujoco" runs the same closed loop on MuJoCo's soft contact instead of the rigid
     impacts (docs/mujoco.md; `contact` a bipedpbc.mujoco_plant.MujocoContact, default the
-    measured closest to the rigid model)."""
+    measured closest to the rigid model).
+
+    Ctrl-C stops the run within one control instant and raises Interrupted, whose .result holds
+    the trajectory and steps up to there."""
     if simulator not in SIMULATORS:
         raise ValueError(f"simulator must be one of {', '.join(SIMULATORS)}, got {simulator!r}")
     if not isinstance(controller, Controller):
@@ -166,11 +178,15 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
         run = simulate_mujoco(controller, q0, dq0, plant, steps=steps, control_period=control_period,
                               contact=contact or MujocoContact(), record=record, options=opt)
         settings["contact"] = run.pop("contact")
-        return SimulationResult(controller=controller.name, settings=settings, **run)
+        return _finished(SimulationResult(controller=controller.name, settings=settings, **run))
     sim = Simulator(plant, controller, opt)
     sim.reset(q0, dq0)
     started = time.perf_counter()
-    sim.run()
+    try:
+        sim.run()
+        status, reason = sim.outcome.name, sim.reason
+    except KeyboardInterrupt:  # the Simulator stopped between two samples; its state is whole
+        status, reason = "interrupted", f"interrupted (Ctrl-C) at t = {sim.time:.4f} s in step {sim.steps_completed}"
     wall = time.perf_counter() - started
     tr = sim.trajectory()
     records = [{
@@ -179,11 +195,17 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
         "impulse": s.impulse.tolist(), "liftoff_velocity": s.liftoff_velocity.tolist(),
         "q_minus": s.q_minus.tolist(), "dq_minus": s.dq_minus.tolist(),
     } for s in sim.steps]
-    return SimulationResult(
-        status=sim.outcome.name, reason=sim.reason, controller=controller.name,
+    return _finished(SimulationResult(
+        status=status, reason=reason, controller=controller.name,
         t=tr["t"], q=tr["q"], dq=tr["dq"], u=tr["u"], step=tr["step"], lyapunov=tr["lyapunov"], hip_x=tr["hip_x"],
         steps=records, solver_flag=sim.solver_flag, solver_steps=sim.solver_steps,
         rhs_evaluations=sim.rhs_evaluations, solver_restarts=sim.solver_restarts, wall_time=wall,
         peak_torque=sim.stats.peak_torque, peak_friction_ratio=sim.stats.peak_friction_ratio,
         saturated_fraction=sim.stats.saturated_fraction,
-        settings=settings)
+        settings=settings))
+
+
+def _finished(result: SimulationResult) -> SimulationResult:
+    if result.status == "interrupted":
+        raise Interrupted(result)
+    return result

@@ -79,3 +79,28 @@ def in_threads():
             t.join()
         return results
     return run
+
+
+@pytest.fixture(scope="session")
+def interrupted_run():
+    """interrupted_run(f, seconds): f() interrupted by Ctrl-C (as the main thread gets it) after
+    `seconds`; asserts it raised bp.Interrupted with a whole partial result, and returns that."""
+    import _thread
+    import threading
+
+    def run(f, seconds):
+        timer = threading.Timer(seconds, _thread.interrupt_main)
+        timer.start()
+        try:
+            with pytest.raises(bp.Interrupted) as caught:
+                f()
+        finally:
+            timer.join()
+        r = caught.value.result
+        assert isinstance(caught.value, KeyboardInterrupt)  # a loop of runs still stops
+        assert r.status == "interrupted" and "Ctrl-C" in r.reason
+        assert 0 < len(r.t) == len(r.q) == len(r.dq) == len(r.u) == len(r.lyapunov) == len(r.step)
+        assert np.all(np.diff(r.t) >= 0) and np.all(np.isfinite(r.q)) and len(r.steps) == r.step[-1]
+        assert r.summary()["status"] == "interrupted"
+        return r
+    return run

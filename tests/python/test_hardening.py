@@ -180,10 +180,17 @@ def test_one_controller_shared_by_four_threads_gives_the_serial_results(model, g
 def test_ctrl_c_inside_a_simulation_stops_at_once_with_one_line(tmp_path):
     p = subprocess.Popen(EXE + ["simulate", "--steps", "4000", "--no-figures", "--out", str(tmp_path / "o")],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(3.0)  # imports done, well inside the C++ integration (about 5 s for 4000 steps)
+    assert p.stdout.readline().startswith("simulating ida-pbc, 4000 steps")  # printed just before the run
+    time.sleep(0.3)  # inside the C++ integration, which takes seconds for 4000 steps
     sent = time.perf_counter()
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)
     assert time.perf_counter() - sent < 1.0
-    assert p.returncode == 130 and err.strip().splitlines() == ["bipedpbc simulate: interrupted"]
+    lines = err.strip().splitlines()
+    assert p.returncode == 130 and len(lines) == 1 and lines[0].startswith("bipedpbc simulate: interrupted at t = ")
     assert not (tmp_path / "o" / "manifest.json").exists()
+
+
+def test_ctrl_c_in_simulate_raises_interrupted_with_the_run_so_far(model, gait, interrupted_run):
+    r = interrupted_run(lambda: bp.simulate(bp.make_controller("ida-pbc", model, gait), steps=4000), 0.3)
+    assert r.t[-1] > 0.01  # it ran, and stopped long before 4000 steps

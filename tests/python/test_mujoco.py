@@ -78,3 +78,10 @@ def test_real_robot_conditions_compose(model, gait):
         bp.simulate(bp.make_controller("ida-pbc", model, gait), *x, simulator="mujoco", control_period=1.1e-4)
     with pytest.raises(ValueError, match="simulator must be one of rigid, mujoco"):
         bp.simulate(bp.make_controller("ida-pbc", model, gait), *x, simulator="bullet")
+
+
+
+def test_ctrl_c_on_the_mujoco_plant_keeps_the_run_so_far(model, gait, interrupted_run):
+    r = interrupted_run(lambda: bp.simulate(bp.make_controller("ida-pbc", model, gait), *bp.orbit_state(model, gait),
+                                            steps=400, simulator="mujoco"), 0.5)
+    assert r.t[-1] > 0.01
