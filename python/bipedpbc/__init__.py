@@ -6,7 +6,11 @@ live in this package.
 """
 from importlib import resources as _resources
 
-from ._core import (  # noqa: F401
+from . import _arguments
+
+_arguments.install()  # before any name is taken from _core
+
+from ._core import (  # noqa: F401,E402
     ControlOutput,
     Controller,
     Error,

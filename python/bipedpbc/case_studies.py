@@ -11,8 +11,8 @@ from ._core import Gait, Model
 from .poincare import analyse_poincare
 from .plots import case_study_figures, lyapunov_figure, tracking_errors
 from .simulation import (CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, CONTROLLERS, DEFAULT_RATE, REGISTRY,
-                         make_controller, simulate)
-from .studies import run_case
+                         make_controller, off_orbit_state, simulate)
+from .studies import plant_model, run_case
 
 
 def decay_rate(t: np.ndarray, value: np.ndarray, lo: float = 1e-6) -> float:
@@ -37,11 +37,12 @@ def _step_table(result, gait: Gait) -> dict:
 
 
 def case_study_1(outdir: Path, gait: Optional[Gait] = None, steps: int = 20, poincare: bool = True,
-                 say: Callable[[str], None] = print) -> dict:
+                 say: Callable[[str], None] = print, plant_json: Optional[str] = None) -> dict:
     """Runs case study I for every controller with the 1 ms hold and with continuous control,
-    writes the figures into outdir (prefix cs1_<controller>_) and returns the measured numbers."""
+    writes the figures into outdir (prefix cs1_<controller>_) and returns the measured numbers.
+    `plant_json`: the plant's parameter file text (default the gait's robot)."""
     gait = gait or Gait.default()
-    model = Model(gait.parameters)
+    model, plant = Model(gait.parameters), plant_model(gait, plant_json)
     outdir = Path(outdir)
     report = {"initial_condition": {"q_offset": list(CASE_STUDY_Q_OFFSET), "velocity_scale": CASE_STUDY_VELOCITY_SCALE},
               "gains": {spec["name"]: {"rate": DEFAULT_RATE, "gains": spec["rate"]} for spec in REGISTRY},
@@ -50,7 +51,8 @@ def case_study_1(outdir: Path, gait: Optional[Gait] = None, steps: int = 20, poi
         entry = {}
         for label, period in (("hold_1ms", 1e-3), ("continuous", 0.0)):
             controller = make_controller(name, model, gait)
-            result = simulate(controller, steps=steps, control_period=period)
+            result = simulate(controller, *off_orbit_state(plant, gait), plant=plant, steps=steps,
+                              control_period=period)
             row = _step_table(result, gait)
             first = result.step == 0
             row["decay_rate_first_step"] = decay_rate(result.t[first], result.lyapunov[first])
@@ -63,7 +65,7 @@ def case_study_1(outdir: Path, gait: Optional[Gait] = None, steps: int = 20, poi
             say(f"  case study I, {name:7s} {label:10s}: {row['status']}, {row['steps']} steps, "
                 f"decay rate {row['decay_rate_first_step']:.1f}/s, {row['wall_time_s'] * 1e3:.0f} ms")
         if poincare:
-            a = analyse_poincare(make_controller(name, model, gait), model)
+            a = analyse_poincare(make_controller(name, model, gait), plant)
             entry["poincare"] = {"spectral_radius": a.spectral_radius, "residual": a.residual,
                                  "eigenvalue_moduli": np.abs(a.eigenvalues).tolist(),
                                  "eigenvalues": [[float(z.real), float(z.imag)] for z in a.eigenvalues]}
@@ -84,7 +86,7 @@ CASE2_FIELDS = ("status", "reason", "steps", "success", "period_error", "length_
 
 def case_study_2(outdir: Path, gait: Optional[Gait] = None, fractions=(0.1, 0.2, 0.3, 0.4), seed: int = CASE2_SEED,
                  beyond: bool = True, steps: int = 20, unilateral_contact: bool = True,
-                 say: Callable[[str], None] = print, figure_prefix: str = "") -> dict:
+                 say: Callable[[str], None] = print, figure_prefix: str = "", plant_json: Optional[str] = None) -> dict:
     """IDA-PBC and [6] (tuned gains, and weak ones) with the case-study-I gains against a wrong
     controller model, at each fraction and then in steps of 0.1 beyond the last one until IDA-PBC
     and tuned [6] both fail (or 0.9). Each run is a studies.run_case. Writes the paper's Fig. 7
@@ -101,7 +103,8 @@ def case_study_2(outdir: Path, gait: Optional[Gait] = None, fractions=(0.1, 0.2,
         for name in CASE2_CONTROLLERS:
             base, gains = ("pbc", WEAK_PBC_GAINS) if name == "pbc-weak" else (name, {})
             run, result, controller = run_case(base, frac, seed, steps=steps, unilateral_contact=unilateral_contact,
-                                               gait_json=gait_json, gains=gains, return_result=True)
+                                               gait_json=gait_json, gains=gains, return_result=True,
+                                               plant_json=plant_json)
             if result is None:
                 raise ValueError(run["reason"])  # no valid controller model at this fraction
             lyap = [s["lyapunov_at_impact"] for s in result.steps]

@@ -80,7 +80,9 @@ def cmd_reproduce(args) -> int:
     from .reproduce import reproduce
 
     gait = Gait.load(args.gait) if args.gait else None
-    report = reproduce(Path(args.out), quick=args.quick, scheduler=args.scheduler, workers=args.workers, gait=gait)
+    plant = Parameters.load(args.parameters) if args.parameters else None
+    report = reproduce(Path(args.out), quick=args.quick, scheduler=args.scheduler, workers=args.workers, gait=gait,
+                       plant=plant)
     print(f"report: {report}")
     return 0
 
@@ -271,6 +273,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("reproduce", help="the main job: the paper's case studies and figures")
     p.add_argument("--out", default="results", help="output folder (default: results)")
     p.add_argument("--gait", metavar="FILE", help="gait file (default: the shipped RABBIT gait)")
+    p.add_argument("--parameters", metavar="FILE",
+                   help="the plant's parameter file for every run (`bipedpbc params` writes one; the controllers "
+                        "keep the gait's model; default: the gait's robot)")
     p.add_argument("--quick", action="store_true", help="a smaller run of every part (fewer cases and draws)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (default: a local cluster)")
     p.add_argument("--workers", type=_number("worker count", 1, 256, integer=True), help="local Dask worker processes (default: min(2, cores))")

@@ -9,6 +9,7 @@ from typing import Callable, Dict, List, Optional
 import numpy as np
 
 from ._core import Gait
+from .studies import plant_model
 
 STARTS = ("orbit", "case-study")
 TIME_CONSTANTS = (0.001, 0.002, 0.005)  # s, solref[0] of the sweep
@@ -24,17 +25,17 @@ def mujoco_available() -> bool:
 
 
 def one_walk(controller: str, start: str, simulator: str, steps: int, gait_json: str,
-             time_constant: Optional[float] = None) -> Dict[str, object]:
+             time_constant: Optional[float] = None, plant_json: Optional[str] = None) -> Dict[str, object]:
     """Per-step periods and lengths of one walk, its torque peaks after the impacts, the soft
     contact's slip and airborne time."""
     import bipedpbc as bp
     from .mujoco_plant import MujocoContact
 
     gait = bp.Gait.from_json(gait_json)
-    model = bp.Model(gait.parameters)
-    x0 = bp.orbit_state(model, gait) if start == "orbit" else bp.off_orbit_state(model, gait)
+    model, plant = bp.Model(gait.parameters), plant_model(gait, plant_json)
+    x0 = bp.orbit_state(plant, gait) if start == "orbit" else bp.off_orbit_state(plant, gait)
     contact = MujocoContact(solref=(time_constant, 1.0)) if time_constant else None
-    r = bp.simulate(bp.make_controller(controller, model, gait), *x0, steps=steps, simulator=simulator,
+    r = bp.simulate(bp.make_controller(controller, model, gait), *x0, plant=plant, steps=steps, simulator=simulator,
                     contact=contact)
     after = [float(np.abs(r.u[(r.t > s["t_impact"]) & (r.t <= s["t_impact"] + AFTER_IMPACT)]).max(initial=0.0))
              for s in r.steps]
@@ -45,8 +46,10 @@ def one_walk(controller: str, start: str, simulator: str, steps: int, gait_json:
             "peak_torque": r.peak_torque}
 
 
-def contact_study(out: Path, gait: Gait, client, quick: bool = False, say: Callable[[str], None] = print) -> dict:
-    """Runs the comparison on the Dask client; writes its figure; returns the numbers for the report."""
+def contact_study(out: Path, gait: Gait, client, quick: bool = False, say: Callable[[str], None] = print,
+                  plant_json: Optional[str] = None) -> dict:
+    """Runs the comparison on the Dask client; writes its figure; returns the numbers for the report.
+    `plant_json`: the plant's parameter file text (default the gait's robot)."""
     import bipedpbc as bp
     from .plots import rigid_vs_soft_figure
 
@@ -56,10 +59,10 @@ def contact_study(out: Path, gait: Gait, client, quick: bool = False, say: Calla
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     steps = 8 if quick else 20
-    gait_json = gait.to_json()
-    cases = [dict(controller=c, start=st, simulator=sim, steps=steps, gait_json=gait_json)
+    where = dict(gait_json=gait.to_json(), plant_json=plant_json)
+    cases = [dict(controller=c, start=st, simulator=sim, steps=steps, **where)
              for c in bp.CONTROLLERS for st in STARTS for sim in ("rigid", "mujoco")]
-    sweep = [dict(controller=c, start="orbit", simulator="mujoco", steps=steps, gait_json=gait_json, time_constant=tc)
+    sweep = [dict(controller=c, start="orbit", simulator="mujoco", steps=steps, time_constant=tc, **where)
              for c in ("ida-pbc", "pbc") for tc in TIME_CONSTANTS]
     say(f"  {len(cases)} walks, rigid and soft, and a sweep of the contact's time constant ({len(sweep)} walks)")
     from .mujoco_plant import MujocoContact

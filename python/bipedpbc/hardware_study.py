@@ -5,14 +5,14 @@ the orbit a real robot could start. Every run is a studies.run_case, spread over
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Callable, Dict, List
+from typing import Callable, Dict, List, Optional
 
 import numpy as np
 
 from ._core import CASE_STUDY_Q_OFFSET, DEFAULT_RATE, Gait
 from .case_studies import CASE2_SEED
 from .simulation import REGISTRY
-from .studies import SweepSpec, condition_label, run_case, save_table, success_rates, sweep
+from .studies import SweepSpec, condition_label, plant_model, run_case, save_table, success_rates, sweep
 
 RABBIT_TORQUE_LIMIT = 150.0  # N m, RABBIT's motors
 RABBIT_FRICTION = 0.6
@@ -48,14 +48,16 @@ def _map(client, cases: List[dict]) -> List[dict]:
 
 
 def hardware_study(out: Path, gait: Gait, client, quick: bool = False,
-                   say: Callable[[str], None] = print) -> dict:
-    """Runs the study, writes its tables and figure under `out`, returns the numbers for the report."""
+                   say: Callable[[str], None] = print, plant_json: Optional[str] = None) -> dict:
+    """Runs the study, writes its tables and figure under `out`, returns the numbers for the report.
+    `plant_json`: the plant's parameter file text (default the gait's robot)."""
     from .plots import ideal_vs_real_figure
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     gait_json = gait.to_json()
-    base = dict(seed=0, steps=20, gait_json=gait_json)
+    where = dict(gait_json=gait_json, plant_json=plant_json)
+    base = dict(seed=0, steps=20, **where)
 
     say("  ablations: each condition alone, from the case-study start and from the orbit")
     sets = ABLATIONS + [(RETUNED_LABEL, RETUNED)]
@@ -66,15 +68,14 @@ def hardware_study(out: Path, gait: Gait, client, quick: bool = False,
     labels = {(condition_label(cond), RETUNED_RATE if name == RETUNED_LABEL else ""): name for name, cond in sets}
 
     say("  case study II under the real-robot conditions (40 %)")
-    cs2_cases = [dict(controller=c, fraction=0.4, seed=CASE2_SEED, steps=20, gait_json=gait_json, conditions=cond,
-                      start=start)
+    cs2_cases = [dict(controller=c, fraction=0.4, seed=CASE2_SEED, steps=20, conditions=cond, start=start, **where)
                  for c in ("ida-pbc", "pbc") for cond in ({}, REAL) for start in ("case-study", "orbit")]
     cs2_rows = _map(client, cs2_cases)
 
     say("  how far from the orbit each law can start within the torque limit and the friction cone")
     offset = np.array(CASE_STUDY_Q_OFFSET)
     start_rows = [dict(controller=c, scale=s) for c in CONTROLLERS + ("pd",) for s in START_SCALES]
-    start_results = client.gather([client.submit(_scaled_start, r["controller"], r["scale"], offset, gait_json,
+    start_results = client.gather([client.submit(_scaled_start, r["controller"], r["scale"], offset, **where,
                                                  pure=False) for r in start_rows])
     for r, res in zip(start_rows, start_results):
         r.update(res)
@@ -82,11 +83,10 @@ def hardware_study(out: Path, gait: Gait, client, quick: bool = False,
     say("  Monte-Carlo success rates, ideal against real (from the orbit)")
     fractions = (0.0, 0.3, 0.5) if quick else (0.0, 0.1, 0.2, 0.3, 0.4, 0.5)
     draws = 1 if quick else 4
-    specs = {"ideal": SweepSpec(controllers=CONTROLLERS, fractions=fractions, draws=draws, start="orbit"),
-             "real": SweepSpec(controllers=CONTROLLERS, fractions=fractions, draws=draws, start="orbit",
-                               conditions=REAL),
-             "real, retuned": SweepSpec(controllers=CONTROLLERS, fractions=fractions, draws=draws, start="orbit",
-                                        conditions=RETUNED, gains=(RETUNED_RATE,))}
+    common = dict(controllers=CONTROLLERS, fractions=fractions, draws=draws, start="orbit", **where)
+    specs = {"ideal": SweepSpec(**common),
+             "real": SweepSpec(**common, conditions=REAL),
+             "real, retuned": SweepSpec(**common, conditions=RETUNED, gains=(RETUNED_RATE,))}
     mc = {k: sweep(spec, client=client, progress=False) for k, spec in specs.items()}
     rates = {k: success_rates(rows) for k, rows in mc.items()}
 
@@ -112,16 +112,17 @@ def _brief(r: dict) -> dict:
     return {k: r[k] for k in keep}
 
 
-def _scaled_start(controller: str, scale: float, offset: np.ndarray, gait_json: str) -> dict:
+def _scaled_start(controller: str, scale: float, offset: np.ndarray, gait_json: str,
+                  plant_json: Optional[str] = None) -> dict:
     """20 steps from `scale` times the case-study offset (velocity 1 - 0.1 scale of the orbit's)
     with the torque limit and the friction cone, ideal sensors; and the ideal robot's peaks."""
     import bipedpbc as bp
 
     gait = bp.Gait.from_json(gait_json)
-    model = bp.Model(gait.parameters)
-    x0 = bp.off_orbit_state(model, gait, q_offset=offset * scale, velocity_scale=1.0 - 0.1 * scale)
-    limited = bp.simulate(bp.make_controller(controller, model, gait), *x0, torque_limit=RABBIT_TORQUE_LIMIT,
-                          mu=RABBIT_FRICTION, record=False)
-    ideal = bp.simulate(bp.make_controller(controller, model, gait), *x0, record=False)
+    model, plant = bp.Model(gait.parameters), plant_model(gait, plant_json)
+    x0 = bp.off_orbit_state(plant, gait, q_offset=offset * scale, velocity_scale=1.0 - 0.1 * scale)
+    limited = bp.simulate(bp.make_controller(controller, model, gait), *x0, plant=plant,
+                          torque_limit=RABBIT_TORQUE_LIMIT, mu=RABBIT_FRICTION, record=False)
+    ideal = bp.simulate(bp.make_controller(controller, model, gait), *x0, plant=plant, record=False)
     return {"status": limited.status, "steps": len(limited.steps), "reason": limited.reason,
             "ideal_peak_torque": ideal.peak_torque, "ideal_peak_friction_ratio": ideal.peak_friction_ratio}

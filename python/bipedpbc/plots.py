@@ -414,7 +414,7 @@ def gain_map_figure(rates: dict, controller: str, path: Path, gain_label: str = 
 def walking_animation(result, model: Model, path: Path, fps: int = 25, seconds: Optional[float] = None) -> Path:
     """GIF of the robot walking (world frame: the stance foot advances at every impact)."""
     plt = _pyplot()
-    from matplotlib.animation import FuncAnimation, PillowWriter
+    from PIL import Image
 
     t = result.t
     end = t[-1] if seconds is None else min(t[-1], seconds)
@@ -422,18 +422,28 @@ def walking_animation(result, model: Model, path: Path, fps: int = 25, seconds: 
     foot_x = result.hip_x - np.array([model.hip(q)[0] for q in result.q])
     fig, ax = plt.subplots(figsize=(7, 3.2))
     fig.subplots_adjust(bottom=0.18)  # room for the x label
+    ax.axhline(0, color="k", lw=1)
+    ax.set_ylim(-0.05, 1.5)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    # The three chains are drawn once and moved (redrawing them frame by frame costs 5x as much).
+    chains = [(chain, ax.plot([], [], "-o", color=color, lw=3, ms=4)[0])
+              for chain, color in ((_STANCE, "tab:blue"), (_SWING, "tab:red"), (_TORSO, "0.3"))]
 
     def draw(k):
         i = frames[k]
-        ax.clear()
-        draw_robot(model, result.q[i], ax, offset_x=foot_x[i])
-        ax.axhline(0, color="k", lw=1)
+        pts = model.points(result.q[i])
+        for chain, line in chains:
+            line.set_data([pts[n][0] + foot_x[i] for n in chain], [pts[n][1] for n in chain])
         ax.set_xlim(foot_x[i] - 1.0, foot_x[i] + 1.5)
-        ax.set_ylim(-0.05, 1.5)
         ax.set_title(f"{result.controller}: t = {t[i]:.2f} s, step {result.step[i] + 1} of {len(result.steps)}")
-        ax.set_xlabel("x [m]")
 
-    anim = FuncAnimation(fig, draw, frames=len(frames))
-    write_with(path, lambda tmp: anim.save(tmp, writer=PillowWriter(fps=fps)))
+    images = []
+    for k in range(len(frames)):  # one render per frame (FuncAnimation renders each twice)
+        draw(k)
+        fig.canvas.draw()
+        images.append(Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3]).quantize(64))
     plt.close(fig)
+    write_with(path, lambda tmp: images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                                                duration=round(1000 / fps), loop=0))
     return Path(path)

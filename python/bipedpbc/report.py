@@ -330,9 +330,13 @@ def render(s: dict, spec, files: dict, out: Path) -> str:
         figs.append(f"![{name}](case_study_1/cs1_ida-pbc_{name}.png)")
     for k, v in cs2["figures"].items():
         figs.append(f"![{k}](case_study_2/{v})")
+    other_plant = isinstance(s.get("plant"), dict)  # reproduce --parameters
+    plant_line = ("\n\n**The plant is the robot of a parameter file** (`--parameters`, its values in `summary.json`), "
+                  "not the gait's: every run below has that model error besides its own." if other_plant else "")
+    plant_note = " on the parameter file's robot" if other_plant else ""
     text = f"""# bipedpbc reproduce{' (quick)' if s['quick'] else ''}
 
-Made in {s['seconds']:.0f} s. Every number below is measured by this run; `summary.json` holds them all.
+Made in {s['seconds']:.0f} s. Every number below is measured by this run; `summary.json` holds them all.{plant_line}
 
 ## The paper's claims beside our results
 
@@ -384,5 +388,7 @@ Restricted Poincaré map of the gait's hybrid zero dynamics: δ² = {s['gait']['
 {chr(10).join(figs)}
 
 ![walking](walking.gif)
+
+The walk above: IDA-PBC from the case-study start, all 20 steps{plant_note}.
 """
     return text + "\n## Every other figure of this run\n\n" + figure_index(out, text) + "\n"

@@ -39,6 +39,12 @@ def uncertain_model(parameters: Parameters, fraction: float, seed: int, distribu
 STARTS = ("case-study", "orbit")
 
 
+def plant_model(gait: Gait, plant_json: Optional[str] = None) -> Model:
+    """The robot a study walks: the gait's own, or the parameter file text `plant_json` (the
+    controllers keep the gait's model, so this is a model error of its own; same lengths)."""
+    return Model(Parameters.from_json(plant_json)) if plant_json else Model(gait.parameters)
+
+
 def condition_label(conditions: Optional[Dict[str, object]]) -> str:
     """A short stable text for a set of real-robot keywords ('' for the ideal robot)."""
     return " ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in sorted((conditions or {}).items()))
@@ -66,7 +72,8 @@ def run_case(controller: Union[str, Callable[[Model, Gait], Controller]], fracti
              control_period: float = SimulationOptions().control_period,
              unilateral_contact: bool = True, gait_json: Optional[str] = None,
              gains: Optional[Dict[str, object]] = None, return_result: bool = False,
-             conditions: Optional[Dict[str, object]] = None, start: str = "case-study"):
+             conditions: Optional[Dict[str, object]] = None, start: str = "case-study",
+             plant_json: Optional[str] = None):
     """One closed-loop run with the controller's model perturbed by (fraction, seed). `controller`
     is a law's name, or a factory (model, gait) -> Controller such as a bp.Controller subclass
     written in Python (then without gain or gains). `gain` is
@@ -74,7 +81,8 @@ def run_case(controller: Union[str, Callable[[Model, Gait], Controller]], fracti
     io-lin it is the pole frequency omega (Kp = omega^2 ..., Kd = 2 omega ...); `gains` instead sets them by name, as
     make_controller does. `conditions` are real-robot keywords of bp.simulate (torque_limit, mu,
     encoder_resolution, delay_samples, velocity, ...; docs/hardware.md); `start` is "case-study"
-    (the documented off-orbit start) or "orbit" (the gait's own post-impact state). Returns one
+    (the documented off-orbit start) or "orbit" (the gait's own post-impact state); `plant_json`
+    a parameter file's text for the plant (default the gait's robot). Returns one
     table row; with return_result=True the run is recorded and (row, SimulationResult,
     controller) returned, (row, None, None) for an invalid model."""
     if start not in STARTS:
@@ -86,7 +94,7 @@ def run_case(controller: Union[str, Callable[[Model, Gait], Controller]], fracti
     if callable(controller) and (gain is not None or gains):
         raise ValueError("run_case: a controller factory takes no gain or gains")
     gait = Gait.from_json(gait_json) if gait_json else Gait.default()
-    plant = Model(gait.parameters)
+    plant = plant_model(gait, plant_json)
     row: Dict[str, object] = {"controller": controller if isinstance(controller, str) else "", "fraction": fraction,
                               "seed": seed, "start": start, "conditions": condition_label(conditions),
                               "gain": gain if gain is not None else "", "distribution": distribution,
@@ -129,13 +137,16 @@ class SweepSpec:
     unilateral_contact: bool = True
     conditions: Dict[str, object] = field(default_factory=dict)  # real-robot keywords (docs/hardware.md)
     start: str = "case-study"
+    gait_json: Optional[str] = None   # the gait file's text (default the shipped gait)
+    plant_json: Optional[str] = None  # the plant's parameter file text (default the gait's robot)
 
     def cases(self) -> List[dict]:
         """Every run, in a fixed order. Draw k uses seed + k for every fraction, controller and
         gain (common random numbers: the comparison sees the same parameter directions)."""
         return [dict(controller=c, fraction=float(f), seed=self.seed + k, gain=g,
                      distribution=self.distribution, steps=self.steps, unilateral_contact=self.unilateral_contact,
-                     conditions=dict(self.conditions), start=self.start)
+                     conditions=dict(self.conditions), start=self.start, gait_json=self.gait_json,
+                     plant_json=self.plant_json)
                 for c in self.controllers for g in self.gains for f in self.fractions for k in range(self.draws)]
 
 

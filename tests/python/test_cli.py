@@ -126,6 +126,33 @@ def test_wrong_python_calls_get_one_line_messages():
         bp.simulate("ida-pbc")
 
 
+def test_a_call_pybind11_cannot_match_gets_one_line_naming_what_it_takes():
+    m, q = bp.Model.rabbit(), np.zeros(5)
+    for call, words in ((lambda: m.forward_dynamics(q, q), "Model.forward_dynamics takes (q, dq, u); it was given "
+                                                           "(ndarray, ndarray)"),
+                        (lambda: bp.IdaPbc(m), "IdaPbc takes (model, gait, R1, R2); it was given (Model)"),
+                        (lambda: bp.Gait.from_json(), "Gait.from_json takes (text); it was given ()"),
+                        (lambda: bp.bezier(alpha=3), "bezier takes (alpha, s); it was given (alpha=int)"),
+                        (lambda: bp.off_orbit_state(m), "off_orbit_state takes (model, gait, q_offset, "
+                                                        "velocity_scale); it was given (Model)")):
+        with pytest.raises(TypeError) as e:
+            call()
+        assert str(e.value) == words
+    assert "forward_dynamics(self: bipedpbc._core.Model" in bp.Model.forward_dynamics.__doc__  # help() unchanged
+
+
+def test_a_type_error_inside_a_python_law_is_not_rewritten():
+    """Only pybind11's mismatch for the called function itself is shortened."""
+    g = bp.Gait.default()
+
+    class Broken(bp.Controller):
+        def torque(self, q, dq):
+            return self.model.forward_dynamics(q, dq)  # a wrong call inside: its own message
+
+    with pytest.raises(TypeError, match=r"^Model.forward_dynamics takes \(q, dq, u\)"):
+        bp.simulate(Broken(bp.Model(g.parameters), g), steps=1)
+
+
 @pytest.mark.parametrize("flags, words", [
     (["--period", "0"], "argument --period: 0 is not a valid value: it must be > 0"),
     (["--period", "nan"], "argument --period: nan is not a valid value"),
@@ -134,3 +161,14 @@ def test_wrong_python_calls_get_one_line_messages():
 def test_design_gait_refuses_impossible_targets_at_once(flags, words):
     r = run("design-gait", *flags, "--out", "/dev/null", check=False)
     assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr
+
+
+def test_reproduce_refuses_a_plant_that_does_not_fit_the_gait_at_once(tmp_path):
+    params = tmp_path / "short.json"
+    d = json.loads(bp.Parameters.rabbit().to_json())
+    d["femur"]["length"] = 0.5
+    params.write_text(json.dumps(d))
+    r = run("reproduce", "--quick", "--parameters", str(params), "--out", str(tmp_path / "r"), check=False)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert "do not fit the gait" in r.stderr and not (tmp_path / "r" / "manifest.json").exists()
+    assert "--parameters" in run("reproduce", "--help").stdout

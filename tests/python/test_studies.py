@@ -87,6 +87,29 @@ def test_run_case_with_explicit_gains_returns_its_run():
     assert invalid[0]["status"] == "invalid_model" and invalid[1:] == (None, None)
 
 
+def heavier_torso(factor=1.1) -> str:
+    d = json.loads(bp.Parameters.rabbit().to_json())
+    d["torso"]["mass"] *= factor
+    return json.dumps(d)
+
+
+def test_run_case_walks_the_plant_it_is_given():
+    """plant_json: the plant is that robot, the controller keeps the gait's model."""
+    gait = bp.Gait.default()
+    row, result, c = run_case("ida-pbc", 0.0, 1, steps=3, plant_json=heavier_torso(), return_result=True)
+    plant = bp.Model(bp.Parameters.from_json(heavier_torso()))
+    direct = bp.simulate(bp.make_controller("ida-pbc", bp.Model(gait.parameters), gait),
+                         *bp.off_orbit_state(plant, gait), plant=plant, steps=3)
+    np.testing.assert_array_equal(result.q, direct.q)
+    assert c.model.parameters.torso.mass == gait.parameters.torso.mass
+    assert row["period_error"] != run_case("ida-pbc", 0.0, 1, steps=3)["period_error"]
+
+
+def test_sweep_cases_carry_the_gait_and_the_plant():
+    spec = SweepSpec(fractions=(0.0,), draws=1, gait_json="G", plant_json="P")
+    assert all(c["gait_json"] == "G" and c["plant_json"] == "P" for c in spec.cases())
+
+
 @pytest.fixture(scope="module")
 def small_sweep():
     spec = SweepSpec(controllers=("ida-pbc", "pbc"), fractions=(0.0, 0.3), draws=2, steps=20)
@@ -149,6 +172,9 @@ def test_reproduce_quick_writes_every_promised_file(quick):
                  ("fig2_limit_cycles", "fig3_period_length", "fig4_lyapunov", "fig5_q_tilde", "fig6_p_tilde")]
     for f in promised:
         assert (out / f).is_file() and (out / f).stat().st_size > 200, f
+    from PIL import Image
+    with Image.open(out / "walking.gif") as gif:  # the whole 20-step walk (about 10 s)
+        assert gif.n_frames * gif.info["duration"] / 1000 > 20 * 0.45
     # every image the report shows exists
     for ref in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report.read_text()):
         assert (out / ref).is_file(), ref
