@@ -25,25 +25,52 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(SUNDIALS REQUIRED COMPONENTS cvode nvecserial)
-find_package(nlohmann_json 3.2 REQUIRED)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
+# ---- bipedpbc::control: the embedded core -------------------------------------------------
+# Model, port-Hamiltonian form, virtual constraints and the control laws: Eigen only, compiled
+# without exceptions and RTTI, no heap (tests/cpp/check_control_symbols.cmake proves it from nm).
+add_library(bipedpbc_control STATIC
+  cpp/src/control/status.cpp
+  cpp/src/control/parameters.cpp
+  cpp/src/control/model.cpp
+  cpp/src/control/hamiltonian.cpp
+  cpp/src/control/constraints.cpp
+  cpp/src/control/laws.cpp
+  cpp/src/control/c_api.cpp
+)
+add_library(bipedpbc::control ALIAS bipedpbc_control)
+set_target_properties(bipedpbc_control PROPERTIES EXPORT_NAME control)
+target_include_directories(bipedpbc_control PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(bipedpbc_control PUBLIC Eigen3::Eigen)
+target_compile_features(bipedpbc_control PUBLIC cxx_std_17)
+target_compile_options(bipedpbc_control PRIVATE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -fno-math-errno -fno-exceptions -fno-rtti>)
+
+# The embedded core alone (a firmware build: no SUNDIALS, no JSON, no tests).
+option(BIPEDPBC_CONTROL_ONLY "Build only bipedpbc::control" OFF)
+if(BIPEDPBC_CONTROL_ONLY)
+  return()
+endif()
+
+find_package(SUNDIALS REQUIRED COMPONENTS cvode nvecserial)
+find_package(nlohmann_json 3.2 REQUIRED)
+
 configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/bipedpbc/version.hpp @ONLY)
 
+# ---- bipedpbc::bipedpbc: the full library on the core ---------------------------------------
 add_library(bipedpbc STATIC
   cpp/src/parameters.cpp
-  cpp/src/model.cpp
-  cpp/src/hamiltonian.cpp
   cpp/src/ode.cpp
   cpp/src/gait.cpp
   cpp/src/zero_dynamics.cpp
   cpp/src/controllers.cpp
   cpp/src/simulator.cpp
   cpp/src/setup.cpp
-  cpp/src/errors.cpp
   cpp/src/hardware.cpp
 )
 add_library(bipedpbc::bipedpbc ALIAS bipedpbc)
@@ -53,7 +80,7 @@ target_include_directories(bipedpbc PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # nlohmann_json is header-only and private to the parsers: consumers never need it.
 target_link_libraries(bipedpbc
-  PUBLIC Eigen3::Eigen
+  PUBLIC bipedpbc_control Eigen3::Eigen
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 target_compile_features(bipedpbc PUBLIC cxx_std_17)
 target_compile_options(bipedpbc PRIVATE
@@ -63,11 +90,11 @@ target_compile_options(bipedpbc PRIVATE
 # installed package's consumers never see the macro (and the check costs one branch).
 option(BIPEDPBC_MALLOC_GUARD "Compile in Eigen's malloc guard (EIGEN_RUNTIME_NO_MALLOC)" ${BIPEDPBC_BUILD_TESTS})
 if(BIPEDPBC_MALLOC_GUARD)
-  target_compile_definitions(bipedpbc PUBLIC $<BUILD_INTERFACE:EIGEN_RUNTIME_NO_MALLOC>)
+  target_compile_definitions(bipedpbc_control PUBLIC $<BUILD_INTERFACE:EIGEN_RUNTIME_NO_MALLOC>)
 endif()
 
 # ---- install and export: find_package(bipedpbc) -> bipedpbc::bipedpbc --------------------
-install(TARGETS bipedpbc EXPORT bipedpbcTargets
+install(TARGETS bipedpbc_control bipedpbc EXPORT bipedpbcTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT cpp
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY cpp/include/bipedpbc DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT cpp)

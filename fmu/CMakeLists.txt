@@ -73,12 +73,13 @@ target_include_directories(BipedWalker PRIVATE ${FMI2_INCLUDE_DIR}
   $<TARGET_PROPERTY:bipedpbc,INTERFACE_INCLUDE_DIRECTORIES>)
 target_compile_definitions(BipedWalker PRIVATE
   BIPEDPBC_FMU_GUID="${FMU_GUID}" BIPEDPBC_FMU_GAIT="${FMU_GAIT}"
-  $<TARGET_PROPERTY:bipedpbc,INTERFACE_COMPILE_DEFINITIONS>)
+  $<TARGET_PROPERTY:bipedpbc,INTERFACE_COMPILE_DEFINITIONS>
+  $<TARGET_PROPERTY:bipedpbc_control,INTERFACE_COMPILE_DEFINITIONS>)
 target_compile_options(BipedWalker PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
-# The archive itself, not the bipedpbc target: its link interface carries the shared SUNDIALS.
-add_dependencies(BipedWalker bipedpbc)
+# The archives themselves, not the bipedpbc target: its link interface carries the shared SUNDIALS.
+add_dependencies(BipedWalker bipedpbc bipedpbc_control)
 target_link_libraries(BipedWalker PRIVATE
-  $<TARGET_FILE:bipedpbc> SUNDIALS::cvode_static SUNDIALS::nvecserial_static Eigen3::Eigen
+  $<TARGET_FILE:bipedpbc> $<TARGET_FILE:bipedpbc_control> SUNDIALS::cvode_static SUNDIALS::nvecserial_static Eigen3::Eigen
   -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/exports.map -Wl,--no-undefined)
 
 # ---- BipedWalker.fmu (a zip of the staging directory) --------------------------------------

@@ -13,13 +13,6 @@ namespace {
 using nlohmann::json;
 constexpr const char* kFormat = "bipedpbc-gait";
 constexpr int kFormatVersion = 1;
-constexpr double kBinomial6[7] = {1, 6, 15, 20, 15, 6, 1};
-constexpr double kBinomial5[6] = {1, 5, 10, 10, 5, 1};
-constexpr double kBinomial4[5] = {1, 4, 6, 4, 1};
-
-// Relabelling of the actuated coordinates: swap the legs.
-VecU swap_legs(const VecU& a) { return VecU(a[1], a[0], a[3], a[2]); }
-
 double number(const json& j, const char* key) {
   if (!j.contains(key)) throw Error(std::string("gait file: \"") + key + "\" is missing");
   if (!j[key].is_number()) throw Error(std::string("gait file: \"") + key + "\" must be a number");
@@ -28,47 +21,21 @@ double number(const json& j, const char* key) {
 
 }  // namespace
 
-BezierValue bezier(const BezierCoefficients& a, double s) noexcept {
-  // Powers of s and (1 - s) once; derivatives through the differences of the coefficients.
-  double sp[7], rp[7];
-  sp[0] = rp[0] = 1.0;
-  for (int k = 1; k <= 6; ++k) {
-    sp[k] = sp[k - 1] * s;
-    rp[k] = rp[k - 1] * (1.0 - s);
-  }
-  BezierValue b;
-  b.value.setZero();
-  b.d1.setZero();
-  b.d2.setZero();
-  for (int k = 0; k <= 6; ++k) b.value += a.col(k) * (kBinomial6[k] * sp[k] * rp[6 - k]);
-  for (int k = 0; k <= 5; ++k) b.d1 += (a.col(k + 1) - a.col(k)) * (6.0 * kBinomial5[k] * sp[k] * rp[5 - k]);
-  for (int k = 0; k <= 4; ++k)
-    b.d2 += (a.col(k + 2) - 2.0 * a.col(k + 1) + a.col(k)) * (30.0 * kBinomial4[k] * sp[k] * rp[4 - k]);
-  return b;
-}
-
-void Gait::desired(double theta, VecU& hd, VecU& dhd, VecU& ddhd) const noexcept {
-  const double span = theta_minus - theta_plus;
-  const BezierValue b = bezier(alpha, (theta - theta_plus) / span);
-  hd = b.value;
-  dhd = b.d1 / span;
-  ddhd = b.d2 / (span * span);
-}
-
 void Gait::validate() const {
-  if (!alpha.allFinite()) throw Error("gait: alpha contains NaN or Inf");
-  if (!std::isfinite(theta_plus) || !std::isfinite(theta_minus))
-    throw Error("gait: theta_plus and theta_minus must be finite");
-  if (!(theta_minus > theta_plus))
-    throw Error("gait: theta_minus (" + std::to_string(theta_minus) + ") must be greater than theta_plus (" +
-                std::to_string(theta_plus) + "): theta increases over a forward step");
+  switch (check()) {
+    case ConstraintProblem::kNone: break;
+    case ConstraintProblem::kAlphaNotFinite: throw Error("gait: alpha contains NaN or Inf");
+    case ConstraintProblem::kThetaNotFinite: throw Error("gait: theta_plus and theta_minus must be finite");
+    case ConstraintProblem::kThetaNotIncreasing:
+      throw Error("gait: theta_minus (" + std::to_string(theta_minus) + ") must be greater than theta_plus (" +
+                  std::to_string(theta_plus) + "): theta increases over a forward step");
+    case ConstraintProblem::kNotRelabelled:
+      throw Error("gait: alpha_0 is not the relabelled alpha_6 (mismatch " + std::to_string(relabel_mismatch()) +
+                  " rad): the post-impact configuration would be off the gait");
+  }
   if (!std::isfinite(period) || period < 0) throw Error("gait: period must be a non-negative number");
   if (!std::isfinite(step_length) || step_length < 0)
     throw Error("gait: step_length must be a non-negative number");
-  const double mismatch = (alpha.col(0) - swap_legs(alpha.col(6))).cwiseAbs().maxCoeff();
-  if (mismatch > 1e-9)
-    throw Error("gait: alpha_0 is not the relabelled alpha_6 (mismatch " + std::to_string(mismatch) +
-                " rad): the post-impact configuration would be off the gait");
   parameters.validate();
 }
 
@@ -117,7 +84,7 @@ Gait make_invariant_gait(const Model& model, const FreeCoefficients& free) {
   if (!(g.theta_minus > g.theta_plus))
     throw Error("gait design: theta- <= theta+ at the impact configuration (the step would go backward)");
   g.step_length = foot.norm();
-  g.alpha.col(0) = swap_legs(free.col(4));
+  g.alpha.col(0) = relabel_actuated(free.col(4));
   g.alpha.col(1) = g.alpha.col(0);  // placeholder: alpha_1 does not affect h_d'(theta-)
   // Impact of the manifold velocity at theta- (per unit dtheta-); h_d'(theta+) must match it.
   const ManifoldPoint end = manifold_point(model, g, g.theta_minus);

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bipedpbc/errors.hpp"
+#include "bipedpbc/model.hpp"
 #include "bipedpbc/random.hpp"
 
 namespace bipedpbc {
@@ -15,21 +16,6 @@ namespace {
 using nlohmann::json;
 constexpr const char* kFormat = "bipedpbc-parameters";
 constexpr int kFormatVersion = 1;
-
-void check_link(const Link& l, const std::string& name) {
-  auto bad = [&](const std::string& field, double v, const std::string& rule) {
-    std::ostringstream os;
-    os << "parameter " << name << "." << field << " = " << v << " is invalid: " << rule;
-    throw Error(os.str());
-  };
-  if (!std::isfinite(l.mass) || l.mass <= 0) bad("mass", l.mass, "must be a positive number (kg)");
-  if (!std::isfinite(l.length) || l.length <= 0)
-    bad("length", l.length, "must be a positive number (m)");
-  if (!std::isfinite(l.com) || l.com < 0 || l.com > l.length)
-    bad("com", l.com, "must lie on the link, in [0, length]");
-  if (!std::isfinite(l.inertia) || l.inertia < 0)
-    bad("inertia", l.inertia, "must be a non-negative number (kg m^2)");
-}
 
 double number(const json& j, const std::string& where) {
   if (!j.is_number()) throw Error("parameter " + where + " must be a number, got " + j.dump());
@@ -97,23 +83,17 @@ Parameters Parameters::perturbed(double fraction, std::uint64_t seed, Uncertaint
 }
 
 void Parameters::validate() const {
-  check_link(torso, "torso");
-  check_link(femur, "femur");
-  check_link(tibia, "tibia");
-  if (!std::isfinite(gravity) || gravity < 0)
-    throw Error("parameter gravity must be a non-negative number (m/s^2), got " +
-                std::to_string(gravity));
-  if (!std::isfinite(rotor_inertia) || rotor_inertia < 0)
-    throw Error("parameter rotor.inertia must be a non-negative number, got " +
-                std::to_string(rotor_inertia));
-  if (!std::isfinite(gear_ratio) || gear_ratio <= 0)
-    throw Error("parameter rotor.gear_ratio must be a positive number, got " +
-                std::to_string(gear_ratio));
-  // The joints see rotor.inertia * gear_ratio^2: it must be a number the mass matrix can hold.
-  const double reflected = rotor_inertia * gear_ratio * gear_ratio;
-  if (!std::isfinite(reflected) || reflected > 1e6)
-    throw Error("parameter rotor: the reflected inertia rotor.inertia * gear_ratio^2 = " + std::to_string(reflected) +
-                " kg m^2 is not a plausible value (at most 1e6)");
+  if (const ParameterProblem p = check()) {
+    std::ostringstream os;
+    os << "parameter " << p.field << " = " << p.value << " is invalid: " << p.rule;
+    throw Error(os.str());
+  }
+}
+
+// The throwing constructor of the full library (the embedded core has Model() and init()).
+Model::Model(const Parameters& parameters) {
+  parameters.validate();
+  setup(parameters);
 }
 
 Parameters Parameters::from_json(const std::string& text) {

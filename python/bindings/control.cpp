@@ -50,7 +50,9 @@ py::dict gains_to_dict(const Gains& g) {
 /// simulation returns to Python.
 class PyController final : public Controller {
  public:
-  PyController(const Model& model, const Gait& gait, std::string name) : Controller(model, gait), name_(std::move(name)) {}
+  PyController(const Model& model, const Gait& gait, std::string name)
+      : Controller(gait), model_(model), name_(std::move(name)) {}
+  const Model& model() const noexcept override { return model_; }
 
   Status compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept override {
     py::gil_scoped_acquire gil;
@@ -60,7 +62,7 @@ class PyController final : public Controller {
       out = ControlOutput{};
       out.u = py_convert::vec_u(torque(q, dq), "the torque returned by torque()");
       VecU hd, dhd, ddhd;
-      outputs(q, dq, model_.terms(q, dq, ModelTerms::kTheta), out, hd, dhd, ddhd);
+      constraint_outputs(gait(), q, dq, model_.terms(q, dq, ModelTerms::kTheta), out, hd, dhd, ddhd);
       if (const py::function lyapunov = py::get_override(static_cast<const Controller*>(this), "lyapunov"))
         out.lyapunov = py_convert::scalar(lyapunov(q, dq), "the value returned by lyapunov()");
       return Status::kOk;
@@ -85,6 +87,7 @@ class PyController final : public Controller {
   }
 
  private:
+  Model model_;
   std::string name_;
   mutable std::shared_ptr<py::error_already_set> error_;  // only touched with the GIL held
 };

@@ -40,7 +40,10 @@ void bind_model(py::module_& m) {
       .value("not_finite", Status::kNotFinite, "an input or result contained NaN or Inf")
       .value("solver_failure", Status::kSolverFailure, "the ODE solver returned an error flag")
       .value("user_law_failed", Status::kUserLawFailed,
-             "a control law written outside the library (e.g. in Python) failed");
+             "a control law written outside the library (e.g. in Python) failed")
+      .value("invalid_argument", Status::kInvalidArgument,
+             "set-up refused: invalid parameters, gait or gain (not symmetric)")
+      .value("not_initialized", Status::kNotInitialized, "a control law used before a successful init()");
 
   py::class_<Link>(m, "Link", "One rigid link: mass (kg), length (m), com (m from the proximal joint), inertia (kg m^2 about the CoM).")
       .def(py::init([](double mass, double length, double com, double inertia) {

@@ -192,6 +192,17 @@ def cmd_params(args) -> int:
     return 0
 
 
+def cmd_export_gait(args) -> int:
+    """A gait, its robot and the default gains as C tables for bipedpbc/control.h."""
+    from . import Gait
+    from .export import c_table
+    from .files import write_text
+
+    gait = Gait.load(args.gait) if args.gait else Gait.default()
+    print(f"wrote {write_text(Path(args.out), c_table(gait, args.name, args.rate))}")
+    return 0
+
+
 def cmd_fmu(args) -> int:
     from .fmu import write_fmu
 
@@ -267,6 +278,15 @@ def build_parser() -> argparse.ArgumentParser:
     p = with_params(sub.add_parser("params", help="write a parameter file (RABBIT's, or --parameters' own)"))
     p.add_argument("--out", default="robot.json", help="output file (default robot.json)")
     p.set_defaults(func=cmd_params)
+    p = sub.add_parser("export-gait", help="write a gait, its robot and the default gains as C tables "
+                                           "for firmware (bipedpbc/control.h)")
+    p.add_argument("--format", choices=["c"], default="c", help="the table's language (default c: C and C++)")
+    p.add_argument("--gait", metavar="FILE", help="gait file (default: the shipped RABBIT gait)")
+    p.add_argument("--name", default="gait", help="prefix of the tables' names, a C identifier (default gait)")
+    p.add_argument("--rate", type=POSITIVE, default=DEFAULT_RATE, metavar="PER_S",
+                   help=f"tuning rate of the gains, as for simulate (default {DEFAULT_RATE:g})")
+    p.add_argument("--out", default="gait_table.h", help="output header (default gait_table.h)")
+    p.set_defaults(func=cmd_export_gait)
     p = sub.add_parser("fmu", help="write the closed-loop walker FMU (FMI 2.0 co-simulation)")
     p.add_argument("--out", default="BipedWalker.fmu", help="file or folder (default BipedWalker.fmu)")
     p.set_defaults(func=cmd_fmu)

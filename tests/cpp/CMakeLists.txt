@@ -14,6 +14,7 @@ add_executable(bipedpbc_tests
   test_simulator.cpp
   test_setup.cpp
   test_hardware.cpp
+  test_control_core.cpp
 )
 # SUNDIALS directly too: test_ode compares the wrapper with a plain CVODE set-up.
 target_link_libraries(bipedpbc_tests PRIVATE bipedpbc::bipedpbc GTest::gtest_main SUNDIALS::cvode_shared
@@ -28,6 +29,19 @@ set(BIPEDPBC_TEST_DISCOVERY_TIMEOUT 60 CACHE STRING
   "time limit of gtest_discover_tests' listing of bipedpbc_tests at build time, in seconds")
 gtest_discover_tests(bipedpbc_tests DISCOVERY_TIMEOUT ${BIPEDPBC_TEST_DISCOVERY_TIMEOUT}
                      PROPERTIES TIMEOUT ${BIPEDPBC_TEST_TIMEOUT})
+
+target_include_directories(bipedpbc_tests PRIVATE ${bipedpbc_SOURCE_DIR}/examples/embedded)  # rabbit_gait.h
+
+# ---- the embedded core: its C API from a C program, and no forbidden symbol in its archive ----
+enable_language(C)
+add_executable(test_control_api ${bipedpbc_SOURCE_DIR}/tests/c/test_control_api.c)
+target_include_directories(test_control_api PRIVATE ${bipedpbc_SOURCE_DIR}/examples/embedded)
+target_link_libraries(test_control_api PRIVATE bipedpbc::control m)
+set_target_properties(test_control_api PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON)
+add_test(NAME control_c_api COMMAND test_control_api)
+add_test(NAME control_symbols
+  COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DFILES=$<TARGET_FILE:bipedpbc_control>
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_control_symbols.cmake)
 
 # find_package(bipedpbc) from a clean prefix: install the cpp component of this build tree,
 # then configure, build and run examples/cpp with the same generator and compiler.

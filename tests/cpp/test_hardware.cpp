@@ -285,7 +285,8 @@ TEST(RealRobot, FrictionConeIsCheckedAtTheInstantsAndFoundBetweenThemByRootFindi
 /// Remembers the states it was shown (a law that holds the gait's feedforward: IDA-PBC's torque).
 class Recorder final : public Controller {
  public:
-  explicit Recorder(const Controller& law) : Controller(law.model(), law.gait()), law_(law) {}
+  explicit Recorder(const Controller& law) : Controller(law.gait()), law_(law) {}
+  const Model& model() const noexcept override { return law_.model(); }
   Status compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept override {
     if (seen.size() < seen.capacity()) seen.push_back(q);
     return law_.compute(q, dq, out);

@@ -172,3 +172,17 @@ def test_reproduce_refuses_a_plant_that_does_not_fit_the_gait_at_once(tmp_path):
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert "do not fit the gait" in r.stderr and not (tmp_path / "r" / "manifest.json").exists()
     assert "--parameters" in run("reproduce", "--help").stdout
+
+
+def test_export_gait_writes_the_tables_the_firmware_example_holds(tmp_path):
+    """examples/embedded/rabbit_gait.h is `export-gait --name rabbit` of the shipped gait: never stale."""
+    from pathlib import Path
+    out = tmp_path / "t.h"
+    r = run("export-gait", "--name", "rabbit", "--out", str(out))
+    assert r.returncode == 0 and out.is_file()
+    shipped = Path(__file__).resolve().parents[2] / "examples" / "embedded" / "rabbit_gait.h"
+    assert out.read_text() == shipped.read_text()
+    text = out.read_text()
+    assert repr(bp.Gait.default().theta_plus) in text and "rabbit_gains[4][2][16]" in text
+    bad = run("export-gait", "--name", "2fast", "--out", str(tmp_path / "x.h"), check=False)
+    assert bad.returncode == 2 and "must be a C identifier" in bad.stderr and len(bad.stderr.splitlines()) == 1

@@ -1,34 +1,16 @@
 #pragma once
-// Walking controllers that enforce the virtual constraints q_a = h_d(theta(q)). Each holds its
-// own copy of a model (which may differ from the plant's: model uncertainty) and of the gait.
-// Construction validates the gains (symmetric positive definite) and throws Error otherwise.
-// compute() is const: a law has no state that a call changes, so one controller may serve
-// several simulations or threads at once; it allocates nothing and never throws.
+// Walking controllers of the full library: a control law of the embedded core (laws.hpp) with
+// the Gait it tracks (its file, design record and robot) and throwing constructors that name
+// what is wrong. The simulator, the registry, the bindings and the FMU use these; firmware links
+// only the laws (bipedpbc::control). compute() is const and never throws or allocates: one
+// controller may serve several simulations or threads at once.
 //
-// theta depends on q5, whose acceleration depends on u, so every model-based law below contains
-// d^2 theta/dt^2 = grad(theta) . ddq + dq' Hess(theta) dq with ddq = M^{-1}(B u - C dq - G): the
-// law is implicit in u but affine, and is solved exactly as a linear system (a rank-one update of
-// the explicit part), with the controller's own model.
-//
-// Adding a law: declare it here, write compute() in controllers.cpp, and give it an entry in the
+// Adding a law: write it in laws.hpp/.cpp, wrap it here (one class), and give it an entry in the
 // registry (setup.cpp). docs/architecture.md walks through it.
 #include "bipedpbc/gait.hpp"
-#include "bipedpbc/hamiltonian.hpp"
+#include "bipedpbc/laws.hpp"
 
 namespace bipedpbc {
-
-/// What one control step gives: the torques and the diagnostics that go with them.
-struct ControlOutput {
-  VecU u = VecU::Zero();       ///< joint torques (N m)
-  VecU y = VecU::Zero();       ///< output y = q_a - h_d(theta)
-  VecU dy = VecU::Zero();      ///< its time derivative
-  double lyapunov = 0.0;       ///< H_d (IDA-PBC), V ([6]), |y|^2 (IO-lin), 0 for a law without one
-  double lyapunov_rate = 0.0;  ///< its time derivative predicted by the theory (nominal model)
-  // IDA-PBC's terms (zero for the other laws): the errors, w2 = T_aa^{-1} R1 q~ + p~ (w1 = q~),
-  // and the two parts of v = T_aa' u.
-  VecU q_tilde = VecU::Zero(), p_tilde = VecU::Zero(), w2 = VecU::Zero();
-  VecU v_c = VecU::Zero(), v_t = VecU::Zero();
-};
 
 class Controller {
  public:
@@ -37,74 +19,67 @@ class Controller {
   virtual Status compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept = 0;
   /// The name the registry knows the law by (e.g. "ida-pbc").
   virtual const char* name() const noexcept = 0;
-  const Model& model() const noexcept { return model_; }
+  /// The controller's own model.
+  virtual const Model& model() const noexcept = 0;
   const Gait& gait() const noexcept { return gait_; }
 
  protected:
-  Controller(const Model& model, const Gait& gait);
-  /// The outputs y = q_a - h_d and dy at (q, dq) from terms m (with kTheta); hd, dhd, ddhd receive
-  /// h_d and its first two derivatives with respect to theta.
-  void outputs(const VecQ& q, const VecQ& dq, const ModelTerms& m, ControlOutput& out, VecU& hd, VecU& dhd,
-               VecU& ddhd) const noexcept;
-  Model model_;
+  /// Validates the gait (throws Error naming the problem).
+  explicit Controller(const Gait& gait);
+
+ private:
   Gait gait_;
 };
 
 /// Throws Error naming `what` unless K is finite, symmetric and positive definite.
 void check_gain(const MatU& K, const char* what);
 
-/// The paper's IDA-PBC tracking controller v = v_c + v_t, eqs. (18) and (21); u = T_aa^{-T} v.
-/// Closed loop (22): with w1 = q~, w2 = T_aa^{-1} R1 q~ + p~, H_d = |w1|^2/2 + |w2|^2/2 and
-/// dH_d/dt = -w1' R1 w1 - w2' R2 w2 for the nominal model under continuous control.
-class IdaPbc final : public Controller {
+/// A law of the embedded core as a Controller.
+template <class L>
+class LawController : public Controller {
  public:
-  IdaPbc(const Model& model, const Gait& gait, const MatU& R1, const MatU& R2);
-  Status compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept override;
-  const char* name() const noexcept override { return "ida-pbc"; }
-  const MatU& R1() const noexcept { return R1_; }
-  const MatU& R2() const noexcept { return R2_; }
-
- private:
-  MatU R1_, R2_;
-};
-
-/// Base of the laws with a stiffness Kp and a damping Kd on the output error (checked at
-/// construction: symmetric positive definite).
-class OutputGainLaw : public Controller {
- public:
-  OutputGainLaw(const Model& model, const Gait& gait, const MatU& Kp, const MatU& Kd);  // inherited by the laws
-  const MatU& Kp() const noexcept { return Kp_; }
-  const MatU& Kd() const noexcept { return Kd_; }
+  Status compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept final {
+    return law_.compute(q, dq, out);
+  }
+  const char* name() const noexcept final { return law_.name(); }
+  const Model& model() const noexcept final { return law_.model(); }
+  const L& law() const noexcept { return law_; }
 
  protected:
-  MatU Kp_, Kd_;
+  using Controller::Controller;
+  /// Throws Error unless the law's init() (after the gains were checked by name) accepted it.
+  static void require(Status s);
+  L law_;
 };
 
-/// The passivity-based HZD controller of the paper's reference [6] (Sadeghian et al. 2017),
-/// eq. (6): u = Mbar hdd_d - (Kp y + (L + Kd) dy) + Nbar, with L = 1/2 dMbar/dt so that
-/// V = 1/2 dy' Mbar dy + 1/2 y' Kp y has dV/dt = -dy' Kd dy in nominal conditions (docs/controllers.md).
-class PassivityHzd final : public OutputGainLaw {
+/// The paper's IDA-PBC tracking controller (control::IdaPbc): R1, R2 SPD.
+class IdaPbc final : public LawController<control::IdaPbc> {
  public:
-  using OutputGainLaw::OutputGainLaw;
-  Status compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept override;
-  const char* name() const noexcept override { return "pbc"; }
+  IdaPbc(const Model& model, const Gait& gait, const MatU& R1, const MatU& R2);
+  const MatU& R1() const noexcept { return law_.R1(); }
+  const MatU& R2() const noexcept { return law_.R2(); }
 };
 
-/// Classical HZD input-output linearization: ddy = -Kp y - Kd dy exactly (nominal model).
-class IoLinearization final : public OutputGainLaw {
+/// The laws with a stiffness Kp and a damping Kd on the output error, both SPD.
+template <class L>
+class OutputGainController : public LawController<L> {
  public:
-  using OutputGainLaw::OutputGainLaw;
-  Status compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept override;
-  const char* name() const noexcept override { return "io-lin"; }
+  OutputGainController(const Model& model, const Gait& gait, const MatU& Kp, const MatU& Kd);
+  const MatU& Kp() const noexcept { return this->law_.Kp(); }
+  const MatU& Kd() const noexcept { return this->law_.Kd(); }
 };
 
-/// A model-free baseline: u = -Kp y - Kd dy on the virtual constraints, no feedforward. It shows
-/// what the model-based laws add (and how a law is added: docs/architecture.md).
-class OutputPd final : public OutputGainLaw {
- public:
-  using OutputGainLaw::OutputGainLaw;
-  Status compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept override;
-  const char* name() const noexcept override { return "pd"; }
+/// The passivity-based HZD controller of the paper's reference [6] (control::PassivityHzd).
+class PassivityHzd final : public OutputGainController<control::PassivityHzd> {
+  using OutputGainController::OutputGainController;
+};
+/// Classical HZD input-output linearization (control::IoLinearization).
+class IoLinearization final : public OutputGainController<control::IoLinearization> {
+  using OutputGainController::OutputGainController;
+};
+/// The model-free PD on the virtual constraints (control::OutputPd).
+class OutputPd final : public OutputGainController<control::OutputPd> {
+  using OutputGainController::OutputGainController;
 };
 
 }  // namespace bipedpbc

@@ -6,7 +6,7 @@
 
 #include <Eigen/Core>
 
-#include "bipedpbc/errors.hpp"
+#include "bipedpbc/status.hpp"
 
 namespace bipedpbc {
 

@@ -1,27 +1,15 @@
 #pragma once
-// Virtual constraints: degree-6 Bezier polynomials h_d(theta) in the phase
-// s = (theta - theta+) / (theta- - theta+), and the gait that holds them (coefficients alpha,
-// theta+ and theta-, design metadata). The file format is documented in docs/files.md.
+// A gait: its virtual constraints (constraints.hpp: alpha, theta+, theta-) with the design
+// metadata, the robot it was designed for and its file (docs/files.md). Full library.
 #include <string>
 
+#include "bipedpbc/constraints.hpp"
+#include "bipedpbc/errors.hpp"
 #include "bipedpbc/model.hpp"
 
 namespace bipedpbc {
 
-inline constexpr int kBezierDegree = 6;
-using BezierCoefficients = Eigen::Matrix<double, kActuated, kBezierDegree + 1>;  ///< alpha, columns alpha_0..alpha_6
-using FreeCoefficients = Eigen::Matrix<double, kActuated, kBezierDegree - 1>;    ///< alpha_2..alpha_6
-
-/// Value and first two derivatives with respect to s of b(s) = sum_k alpha_k C(6,k) s^k (1-s)^(6-k).
-struct BezierValue {
-  VecU value, d1, d2;
-};
-BezierValue bezier(const BezierCoefficients& alpha, double s) noexcept;
-
-struct Gait {
-  BezierCoefficients alpha = BezierCoefficients::Zero();
-  double theta_plus = 0.0;   ///< theta right after an impact (start of the step)
-  double theta_minus = 0.0;  ///< theta right before an impact (end of the step), > theta_plus
+struct Gait : VirtualConstraints {
   // Design metadata: what the gait was designed for and what the design achieved.
   double period = 0.0;       ///< step period T on the orbit, s
   double step_length = 0.0;  ///< step length S, m
@@ -29,16 +17,12 @@ struct Gait {
   Parameters parameters;     ///< the robot the gait was designed for
   std::string design_json = "{}";  ///< free-form design record (optimizer, constraint margins)
 
-  /// Throws Error naming the inconsistency: non-finite values, theta- <= theta+, alpha_0 not the
-  /// relabelled alpha_6, invalid parameters.
+  /// Throws Error naming the inconsistency: a ConstraintProblem (non-finite values, theta- <=
+  /// theta+, alpha_0 not the relabelled alpha_6), negative period or length, invalid parameters.
   void validate() const;
   /// Throws Error if the gait does not fit `model`: swing foot not on the ground at theta-,
   /// theta+ not theta of the relabelled pre-impact configuration (tolerance `tol`).
   void check_against(const Model& model, double tol = 1e-6) const;
-
-  double phase(double theta) const noexcept { return (theta - theta_plus) / (theta_minus - theta_plus); }
-  /// h_d(theta) and its first and second derivatives with respect to theta.
-  void desired(double theta, VecU& hd, VecU& dhd, VecU& ddhd) const noexcept;
 
   static Gait load(const std::string& path);
   /// Parse the JSON text of a gait file: every error is an Error naming what is wrong (and the

@@ -13,7 +13,7 @@
 // Swing phase: M(q_a) ddq + C(q, dq) dq + G(q) = B u, B = [I4; 0].
 #include <array>
 
-#include "bipedpbc/errors.hpp"
+#include "bipedpbc/status.hpp"
 #include "bipedpbc/factorizations.hpp"
 #include "bipedpbc/parameters.hpp"
 #include "bipedpbc/types.hpp"
@@ -43,10 +43,14 @@ struct ModelTerms;
 
 class Model {
  public:
-  /// Validates the parameters (throws Error naming the bad field).
-  explicit Model(const Parameters& parameters = Parameters::rabbit());
+  /// RABBIT.
+  Model() noexcept { setup(Parameters::rabbit()); }
+  /// Validates the parameters (throws Error naming the bad field; full library).
+  explicit Model(const Parameters& parameters);
+  /// The embedded way: kInvalidArgument (and the model unchanged) unless parameters.check() passes.
+  Status init(const Parameters& parameters) noexcept;
 
-  static Model rabbit() { return Model(Parameters::rabbit()); }
+  static Model rabbit() noexcept { return Model(); }
   const Parameters& parameters() const noexcept { return params_; }
   /// The constant matrix A of phi = A q (rows: stance tibia, stance femur, torso, swing femur,
   /// swing tibia).
@@ -170,6 +174,7 @@ class Model {
   static MatQ congruence(const MatQ& X) noexcept;
 
  private:
+  void setup(const Parameters& parameters) noexcept;  // the constants of the equations
   Mat2Q point_jacobian(const VecQ& coeff, const LinkTrig& t) const noexcept;
   Vec2 point_position(const VecQ& coeff, const LinkTrig& t) const noexcept;
   /// The terms of (dM/dt) ddq + dh/dt linear in ddq, from Sd, A dq, A ddq, and the others, from

@@ -1,6 +1,8 @@
 #pragma once
 // Physical parameters of a planar five-link biped with point feet: a torso and two identical
 // legs (femur + tibia). RABBIT (Chevallereau et al. 2003) is the default set.
+// The embedded core (bipedpbc::control) defines the struct and check(); the members that take
+// or give text (files, validate's messages, perturbed) belong to the full library.
 #include <cstdint>
 #include <string>
 
@@ -25,6 +27,14 @@ const char* to_string(Uncertainty u) noexcept;
 /// The distribution called `name`; throws Error naming the choices.
 Uncertainty uncertainty_from_string(const std::string& name);
 
+/// The first field that breaks its rule (field == nullptr: every field is valid).
+struct ParameterProblem {
+  const char* field = nullptr;  ///< e.g. "torso.mass"
+  double value = 0.0;           ///< its value
+  const char* rule = nullptr;   ///< e.g. "must be a positive number (kg)"
+  explicit operator bool() const noexcept { return field != nullptr; }
+};
+
 struct Parameters {
   Link torso{12.0, 0.625, 0.24, 1.33};
   Link femur{6.8, 0.4, 0.11, 0.47};
@@ -34,13 +44,15 @@ struct Parameters {
   double gear_ratio = 50.0;     ///< reflected rotor inertia = rotor_inertia * gear_ratio^2
 
   /// RABBIT's parameters (the defaults above).
-  static Parameters rabbit() { return Parameters{}; }
+  static Parameters rabbit() noexcept { return Parameters{}; }
 
-  /// Throws Error naming the first invalid field (non-positive mass or length, CoM outside the
-  /// link, negative inertia, non-finite value, ...).
+  /// The rules every parameter set must meet (positive masses and lengths, CoM on its link,
+  /// non-negative inertias, finite values, a plausible reflected rotor inertia): the first broken one.
+  ParameterProblem check() const noexcept;
+  /// Throws Error naming the first invalid field (check()'s problem, as a sentence).
   void validate() const;
 
-  double total_mass() const { return torso.mass + 2 * (femur.mass + tibia.mass); }
+  double total_mass() const noexcept { return torso.mass + 2 * (femur.mass + tibia.mass); }
 
   /// The uncertainty protocol (docs/uncertainty.md): every mass, inertia and CoM distance (and,
   /// with `lengths`, every link length) is scaled by (1 + fraction * s_i), s_i drawn in that fixed

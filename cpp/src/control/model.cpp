@@ -21,8 +21,14 @@ namespace {
 enum Phi { kStanceTibia = 0, kStanceFemur, kTorso, kSwingFemur, kSwingTibia };
 }
 
-Model::Model(const Parameters& parameters) : params_(parameters) {
-  params_.validate();
+Status Model::init(const Parameters& parameters) noexcept {
+  if (parameters.check()) return Status::kInvalidArgument;
+  setup(parameters);
+  return Status::kOk;
+}
+
+void Model::setup(const Parameters& parameters) noexcept {
+  params_ = parameters;
   const Link& T = params_.torso;
   const Link& F = params_.femur;
   const Link& S = params_.tibia;
