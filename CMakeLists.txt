@@ -19,7 +19,11 @@ option(BIPEDPBC_BUILD_BENCHMARKS "Build the C++ benchmarks" OFF)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
-set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+# The embedded core alone (a firmware build: no SUNDIALS, no JSON, no tests, no PIC).
+option(BIPEDPBC_CONTROL_ONLY "Build only bipedpbc::control" OFF)
+if(NOT BIPEDPBC_CONTROL_ONLY)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)  # the archives go into the Python extension and the FMU
+endif()
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -51,8 +55,6 @@ target_compile_features(bipedpbc_control PUBLIC cxx_std_17)
 target_compile_options(bipedpbc_control PRIVATE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -fno-math-errno -fno-exceptions -fno-rtti>)
 
-# The embedded core alone (a firmware build: no SUNDIALS, no JSON, no tests).
-option(BIPEDPBC_CONTROL_ONLY "Build only bipedpbc::control" OFF)
 if(BIPEDPBC_CONTROL_ONLY)
   return()
 endif()

@@ -5,7 +5,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-debs=(g++ make libeigen3-dev libsundials-dev libgtest-dev nlohmann-json3-dev valgrind)
+debs=(g++ make libeigen3-dev libsundials-dev libgtest-dev nlohmann-json3-dev valgrind
+      gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)  # the last three: the firmware test
 python3 -c 'import venv, ensurepip' 2>/dev/null || debs+=(python3-venv python3-dev)
 missing=()
 for p in "${debs[@]}"; do
