@@ -33,7 +33,9 @@ local stage=$build/site  # the importable package: python/bipedpbc + the sanitiz
 # Eigen at -O0 makes the C++ suite 25 times slower (430 s against 16 s on 2 cores) and the Python
 # suite with it (the C++ suite finds nothing more at -O0). SANITIZE_OPT=-O0 for a plain Debug build.
 local opt=${SANITIZE_OPT:--O1}
-local san="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
+# -fno-sanitize=vptr: UBSan's dynamic-type check needs the typeinfo of every polymorphic class,
+# and the embedded core (bipedpbc::control) is compiled without RTTI by design.
+local san="-fsanitize=address,undefined -fno-sanitize=vptr -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 local asan_common="halt_on_error=1:abort_on_error=0:check_initialization_order=1:strict_init_order=1"
 local start=$SECONDS t
