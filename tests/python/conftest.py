@@ -89,6 +89,9 @@ def interrupted_run():
     import threading
 
     def run(f, seconds):
+        import signal
+        # Ctrl-C as in a terminal, also where this run ignores SIGINT (a background job).
+        previous = signal.signal(signal.SIGINT, signal.default_int_handler)
         timer = threading.Timer(seconds, _thread.interrupt_main)
         timer.start()
         try:
@@ -96,6 +99,7 @@ def interrupted_run():
                 f()
         finally:
             timer.join()
+            signal.signal(signal.SIGINT, previous)
         r = caught.value.result
         assert isinstance(caught.value, KeyboardInterrupt)  # a loop of runs still stops
         assert r.status == "interrupted" and "Ctrl-C" in r.reason

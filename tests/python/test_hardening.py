@@ -178,13 +178,19 @@ def test_one_controller_shared_by_four_threads_gives_the_serial_results(model, g
 # ---- Ctrl-C -----------------------------------------------------------------------------------
 
 def test_ctrl_c_inside_a_simulation_stops_at_once_with_one_line(tmp_path):
-    p = subprocess.Popen(EXE + ["simulate", "--steps", "4000", "--no-figures", "--out", str(tmp_path / "o")],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    assert p.stdout.readline().startswith("simulating ida-pbc, 4000 steps")  # printed just before the run
-    time.sleep(0.3)  # inside the C++ integration, which takes seconds for 4000 steps
-    sent = time.perf_counter()
-    p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=60)
+    # The child gets Ctrl-C's default action even where this run ignores SIGINT (a background job):
+    # Python then installs its KeyboardInterrupt handler, as in a terminal.
+    with subprocess.Popen(EXE + ["simulate", "--steps", "4000", "--no-figures", "--out", str(tmp_path / "o")],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)) as p:
+        try:
+            assert p.stdout.readline().startswith("simulating ida-pbc, 4000 steps")  # printed just before the run
+            time.sleep(0.3)  # inside the C++ integration, which takes seconds for 4000 steps
+            sent = time.perf_counter()
+            p.send_signal(signal.SIGINT)
+            _, err = p.communicate(timeout=60)
+        finally:
+            p.kill()
     assert time.perf_counter() - sent < 1.0
     lines = err.strip().splitlines()
     assert p.returncode == 130 and len(lines) == 1 and lines[0].startswith("bipedpbc simulate: interrupted at t = ")
