@@ -21,8 +21,8 @@ void check_gain(const MatU& K, const char* what) {
 Controller::Controller(const Gait& gait) : gait_(gait) { gait_.validate(); }
 
 template <class L>
-void LawController<L>::require(Status s) {
-  if (s != Status::kOk) throw Error(std::string(L().name()) + ": set-up refused: " + to_string(s));
+void LawController<L>::require(Status s) const {
+  if (s != Status::kOk) throw Error(std::string(law_.name()) + ": set-up refused: " + to_string(s));
 }
 
 IdaPbc::IdaPbc(const Model& model, const Gait& gait, const MatU& R1, const MatU& R2) : LawController(gait) {

@@ -48,7 +48,7 @@ class LawController : public Controller {
  protected:
   using Controller::Controller;
   /// Throws Error unless the law's init() (after the gains were checked by name) accepted it.
-  static void require(Status s);
+  void require(Status s) const;
   L law_;
 };
 
