@@ -38,6 +38,7 @@ include(CMakePackageConfigHelpers)
 # without exceptions and RTTI, no heap (tests/cpp/check_control_symbols.cmake proves it from nm).
 add_library(bipedpbc_control STATIC
   cpp/src/control/status.cpp
+  cpp/src/control/math.cpp
   cpp/src/control/parameters.cpp
   cpp/src/control/model.cpp
   cpp/src/control/hamiltonian.cpp
@@ -53,7 +54,7 @@ target_include_directories(bipedpbc_control PUBLIC
 target_link_libraries(bipedpbc_control PUBLIC Eigen3::Eigen)
 target_compile_features(bipedpbc_control PUBLIC cxx_std_17)
 target_compile_options(bipedpbc_control PRIVATE
-  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -fno-math-errno -fno-exceptions -fno-rtti>)
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -fno-math-errno -ffp-contract=off -fno-exceptions -fno-rtti>)
 
 if(BIPEDPBC_CONTROL_ONLY)
   return()

@@ -15,6 +15,7 @@ add_executable(bipedpbc_tests
   test_setup.cpp
   test_hardware.cpp
   test_control_core.cpp
+  test_math.cpp
 )
 # SUNDIALS directly too: test_ode compares the wrapper with a plain CVODE set-up.
 target_link_libraries(bipedpbc_tests PRIVATE bipedpbc::bipedpbc GTest::gtest_main SUNDIALS::cvode_shared

@@ -209,7 +209,9 @@ def test_io_linearization_output_dynamics_exact(controller, model, gait, ref):
         y, dy, ddy, _ = outputs(ref, gait, q, dq, ref.forward_dynamics(q, dq, o.u))
         np.testing.assert_allclose(o.y, y, rtol=0, atol=1e-12)
         np.testing.assert_allclose(o.dy, dy, rtol=0, atol=1e-10)
-        assert o.lyapunov == pytest.approx(y @ y, rel=1e-12, abs=1e-300)
+        # V is the law's own |y|^2 (the reference's y differs by rounding, ~1e-16, i.e. ~1e-12 of V
+        # where |y| ~ 1e-4: compared above, with y).
+        assert o.lyapunov == pytest.approx(o.y @ o.y, rel=1e-14, abs=1e-300)
         target = -Kp @ y - Kd @ dy
         np.testing.assert_allclose(ddy, target, rtol=0, atol=1e-8 * max(1.0, np.abs(target).max()))
 

@@ -77,14 +77,12 @@ def test_the_cortex_m7_computes_the_host_librarys_torques(firmware):
         host = np.array([c.compute(x[:5], x[5:]).u for x in states])
         size = np.maximum(1.0, np.abs(host).max(axis=1))
         rel = np.abs(arm - host).max(axis=1) / size  # relative to the torque vector's size
-        # The cause of any difference: newlib's sin/cos/atan2 round differently from glibc's (an ulp),
-        # and a law amplifies that as it amplifies an ulp of q. Measured on the host: that amplification.
-        ulp = np.array([max(np.abs(c.compute(x[:5] + np.eye(5)[j] * np.spacing(x[:5]), x[5:]).u - u).max()
-                            for j in range(5)) for x, u in zip(states, host)]) / size
-        assert np.all(rel <= np.maximum(1e-12, 4 * ulp)), f"{law}: {rel.max():.3g} beyond 4 ulps of q"
-        worst[law] = (rel.max(), np.mean(rel <= 1e-12))
-    for law, (big, share) in worst.items():
-        print(f"{law}: ARM against host, largest relative difference {big:.3g}; {100 * share:.0f} % of states within 1e-12")
+        # Both sides run the core's own sin, cos and atan2 (bipedpbc/math.hpp) with IEEE arithmetic
+        # and no fused multiply-add; what remains is the order of Eigen's sums (SSE2 on the host).
+        assert np.all(rel <= 1e-12), f"{law}: {rel.max():.3g} at state {rel.argmax()}"
+        worst[law] = (rel.max(), np.mean(np.all(arm == host, axis=1)))
+    for law, (big, same) in worst.items():
+        print(f"{law}: ARM against host, largest relative difference {big:.3g}; {100 * same:.0f} % of states bit for bit")
 
 
 def test_instruction_count_per_control_step_is_measured(firmware):

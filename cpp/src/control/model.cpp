@@ -8,6 +8,7 @@
 // congruence()); every public function evaluates trig() once; small fixed loops carry
 // `#pragma GCC unroll` (honoured by GCC and Clang), which roughly halves their cost.
 #include "bipedpbc/model.hpp"
+#include "bipedpbc/math.hpp"
 
 #include <algorithm>
 
@@ -122,18 +123,17 @@ MatQ Model::congruence(const MatQ& X) noexcept {
 LinkTrig Model::trig(const VecQ& q) const noexcept {
   const VecQ phi = angles(q);
   LinkTrig t;
-  for (int k = 0; k < kDof; ++k) {
-    t.s[k] = std::sin(phi[k]);
-    t.c[k] = std::cos(phi[k]);
-  }
+  for (int k = 0; k < kDof; ++k) math::sincos(phi[k], t.s[k], t.c[k]);
   return t;
 }
 
 LinkTrig Model::hip_trig(const VecQ& q) noexcept {
   const double phi_femur = q[4] - q[0], phi_tibia = phi_femur + q[2];  // as in angles()
   LinkTrig t;
-  t.s << std::sin(phi_tibia), std::sin(phi_femur), 0.0, 0.0, 0.0;
-  t.c << std::cos(phi_tibia), std::cos(phi_femur), 0.0, 0.0, 0.0;
+  t.s.setZero();
+  t.c.setZero();
+  math::sincos(phi_tibia, t.s[0], t.c[0]);
+  math::sincos(phi_femur, t.s[1], t.c[1]);
   return t;
 }
 
@@ -173,7 +173,7 @@ Mat2Q Model::center_of_mass_jacobian(const VecQ& q) const noexcept {
 
 double Model::theta(const VecQ& q) const noexcept {
   const Vec2 h = point_position(hip_, hip_trig(q));
-  return std::atan2(h.x(), h.y());
+  return math::atan2(h.x(), h.y());
 }
 
 VecQ Model::theta_gradient(const VecQ& q) const noexcept {
@@ -194,7 +194,7 @@ Model::ThetaTerms Model::theta_terms_at(const LinkTrig& t, const VecQ& v) const 
   const double xc0 = a0 * t.c[0], xc1 = a1 * t.c[1];  // dx/dphi_k
   const double zs0 = -a0 * t.s[0], zs1 = -a1 * t.s[1];  // dz/dphi_k
   ThetaTerms r;
-  r.theta = std::atan2(x, z);
+  r.theta = math::atan2(x, z);
   // d theta/dphi_k = (z dx/dphi_k - x dz/dphi_k) / r2 for k = 0, 1, then through A'.
   const double g0 = (z * xc0 - x * zs0) / r2, g1 = (z * xc1 - x * zs1) / r2;
   r.grad << -(g0 + g1), 0.0, g0, 0.0, g0 + g1;

@@ -1,0 +1,160 @@
+#include "bipedpbc/math.hpp"
+
+#include <cmath>
+
+namespace bipedpbc::math {
+namespace {
+
+// a + b = s + e exactly (Knuth's two-sum: no assumption on the magnitudes).
+struct Sum {
+  double s, e;
+};
+Sum two_sum(double a, double b) noexcept {
+  const double s = a + b, bb = s - a;
+  return {s, (a - (s - bb)) + (b - bb)};
+}
+
+// a b = p + e exactly (Dekker's product on Veltkamp's halves; |a|, |b| well inside the range).
+Sum two_product(double a, double b) noexcept {
+  constexpr double kSplit = 0x1p27 + 1.0;
+  const double ca = kSplit * a, ah = ca - (ca - a), al = a - ah;
+  const double cb = kSplit * b, bh = cb - (cb - b), bl = b - bh;
+  const double p = a * b;
+  return {p, ((ah * bh - p) + ah * bl + al * bh) + al * bl};
+}
+
+constexpr double factorial(int n) { return n <= 1 ? 1.0 : n * factorial(n - 1); }
+constexpr double kTwoOverPi = 0x1.45f306dc9c883p-1;
+constexpr double kRoundShift = 0x1.8p52;  // (v + shift) - shift rounds v to an integer, ties to even
+// pi/2 in three parts: the first two have 33 significant bits, so k times them is exact for
+// |k| < 2^20; together they carry ~119 bits of pi/2.
+constexpr double kPio2Part1 = 0x1.921fb54400000p+0;
+constexpr double kPio2Part2 = 0x1.0b4611a600000p-34;
+constexpr double kPio2Part3 = 0x1.3198a2e037073p-69;
+
+// Taylor coefficients on |r| <= pi/4: the first omitted term of sin (r^19/19!) is 1e-19 of r,
+// of cos (r^18/18!) 3e-18 of 1, both far below half an ulp.
+constexpr double kSin[] = {-1 / factorial(3),  1 / factorial(5),  -1 / factorial(7),  1 / factorial(9),
+                           -1 / factorial(11), 1 / factorial(13), -1 / factorial(15), 1 / factorial(17)};
+constexpr double kCos[] = {1 / factorial(4),  -1 / factorial(6),  1 / factorial(8),   -1 / factorial(10),
+                           1 / factorial(12), -1 / factorial(14), 1 / factorial(16)};
+
+template <int N>
+double horner(const double (&p)[N], double z) noexcept {
+  double r = p[N - 1];
+  for (int i = N - 2; i >= 0; --i) r = p[i] + z * r;
+  return r;
+}
+
+// atan(i/8) for i = 0..8 as hi + lo (mpmath, 300 bits).
+constexpr double kAtanHi[] = {0.0,
+                              0x1.fd5ba9aac2f6ep-4,
+                              0x1.f5b75f92c80ddp-3,
+                              0x1.6f61941e4def1p-2,
+                              0x1.dac670561bb4fp-2,
+                              0x1.1e00babdefeb4p-1,
+                              0x1.4978fa3269ee1p-1,
+                              0x1.700a7c5784634p-1,
+                              0x1.921fb54442d18p-1};
+constexpr double kAtanLo[] = {0.0,
+                              -0x1.cd37686760c17p-59,
+                              0x1.8ab6e3cf7afbdp-57,
+                              -0x1.c63aae6f6e918p-56,
+                              0x1.a2b7f222f65e2p-56,
+                              -0x1.928df287a668fp-58,
+                              0x1.2419a87f2a458p-56,
+                              -0x1.8c34d25aadef6p-56,
+                              0x1.1a62633145c07p-55};
+// Taylor coefficients of atan(u)/u - 1 in u^2 on |u| <= 0.1: the first omitted term (u^17/17)
+// is 6e-18 of u.
+constexpr double kAtan[] = {-1.0 / 3, 1.0 / 5, -1.0 / 7, 1.0 / 9, -1.0 / 11, 1.0 / 13, -1.0 / 15, 1.0 / 17};
+constexpr double kPiHi = 0x1.921fb54442d18p+1, kPiLo = 0x1.1a62633145c07p-53;
+constexpr double kPio2Hi = 0x1.921fb54442d18p+0, kPio2Lo = 0x1.1a62633145c07p-54;
+
+}  // namespace
+
+void sincos(double x, double& s, double& c) noexcept {
+  if (!(std::fabs(x) <= kReductionLimit)) {
+    if (std::isfinite(x)) {
+      s = std::sin(x);
+      c = std::cos(x);
+    } else {
+      s = c = x - x;  // NaN for NaN and for +-inf
+    }
+    return;
+  }
+  if (std::fabs(x) < 0x1p-27) {  // x^3/6 and x^2/2 are below half an ulp (keeps the sign of 0)
+    s = x;
+    c = 1.0;
+    return;
+  }
+  // x = k pi/2 + r, |r| <= pi/4, r = hi + lo.
+  const double k = (x * kTwoOverPi + kRoundShift) - kRoundShift;
+  const double a = x - k * kPio2Part1;  // exact: k * part1 fits 53 bits, and Sterbenz
+  const Sum r1 = two_sum(a, -(k * kPio2Part2));
+  const Sum r = two_sum(r1.s, r1.e - k * kPio2Part3);
+  const double hi = r.s, lo = r.e;
+  const double z = hi * hi;
+  // sin(hi + lo) = sin(hi) + lo cos(hi), cos(hi + lo) = cos(hi) - lo sin(hi), to half an ulp.
+  const double sin_r = hi + (hi * (z * horner(kSin, z)) + lo * (1.0 - 0.5 * z));
+  // cos = 1 - z/2 + ...: w = 1 - z/2 rounded, and what that rounding lost put back.
+  const double hz = 0.5 * z, w = 1.0 - hz;
+  const double cos_r = w + (((1.0 - w) - hz) + (z * z * horner(kCos, z) - hi * lo));
+  switch (static_cast<long>(k) & 3) {
+    case 0: s = sin_r; c = cos_r; break;
+    case 1: s = cos_r; c = -sin_r; break;
+    case 2: s = -sin_r; c = -cos_r; break;
+    default: s = -cos_r; c = sin_r; break;
+  }
+}
+
+double atan2(double y, double x) noexcept {
+  if (std::isnan(x) || std::isnan(y)) return x + y;
+  if (y == 0.0) return std::signbit(x) ? std::copysign(kPiHi, y) : y;
+  if (x == 0.0) return std::copysign(kPio2Hi, y);
+  if (std::isinf(x)) {
+    if (std::isinf(y)) return std::copysign(x > 0 ? 0.5 * kPio2Hi : 3 * (0.5 * kPio2Hi), y);
+    return x > 0 ? std::copysign(0.0, y) : std::copysign(kPiHi, y);
+  }
+  if (std::isinf(y)) return std::copysign(kPio2Hi, y);
+
+  // |angle| = base + sign atan(t), t = min/max of |x|, |y| in [0, 1].
+  const double ax = std::fabs(x), ay = std::fabs(y);
+  const bool steep = ay > ax;
+  const double num = steep ? ax : ay, den = steep ? ay : ax;
+  const double t = num / den;
+  // What the division rounded off, t_lo = (num - t den) / den, enters as atan' t_lo (skipped
+  // where the exact product could over- or underflow).
+  double t_lo = 0.0;
+  if (den < 0x1p900 && num > 0x1p-900) {
+    const Sum p = two_product(t, den);
+    t_lo = ((num - p.s) - p.e) / den;
+  }
+  // atan(t) = atan(c) + atan(u), u = (t - c) / (1 + t c), c = i/8 the nearest (c = 0 below 0.1,
+  // so that |u| stays small against atan(t) in every bucket); t - c is exact (Sterbenz).
+  const int i = t < 0.1 ? 0 : static_cast<int>(t * 8.0 + 0.5);
+  const double cc = i * 0.125;
+  // u to a fraction of an ulp: the denominator d = 1 + t c exactly (hi + lo), then u's residual.
+  const double du = t - cc;
+  const Sum tc = two_product(t, cc);
+  const double d = 1.0 + tc.s, d_lo = ((1.0 - d) + tc.s) + tc.e;
+  const double u = du / d;
+  const Sum ud = two_product(u, d);
+  const double u_lo = (((du - ud.s) - ud.e) - u * d_lo) / d;
+  const double atan_u = u + (u * (u * u * horner(kAtan, u * u)) + (u_lo + t_lo / (1.0 + t * t)));
+  double base_hi = 0.0, base_lo = 0.0, sign = 1.0;
+  if (x < 0) {
+    base_hi = steep ? kPio2Hi : kPiHi;
+    base_lo = steep ? kPio2Lo : kPiLo;
+    sign = steep ? 1.0 : -1.0;
+  } else if (steep) {
+    base_hi = kPio2Hi;
+    base_lo = kPio2Lo;
+    sign = -1.0;
+  }
+  const Sum head = two_sum(base_hi, sign * kAtanHi[i]);
+  const double angle = head.s + (head.e + (base_lo + sign * (kAtanLo[i] + atan_u)));
+  return std::copysign(angle, y);
+}
+
+}  // namespace bipedpbc::math
