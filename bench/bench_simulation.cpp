@@ -10,12 +10,16 @@
 // control instants), for restart_at_samples (CVodeReInit at every instant), and for continuous
 // control.
 //
-//   bench_simulation [--json PATH] [--runs N] [--gait FILE]
+// CPU time (the thread's) is given beside wall time: the machine may be shared.
+// --walk-only times the default walk alone (for a profiler: valgrind --tool=callgrind).
+//
+//   bench_simulation [--json PATH] [--runs N] [--gait FILE] [--walk-only]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <memory>
 #include <string>
@@ -37,6 +41,12 @@ using bench::g_sink;
 using bench::load_average;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double thread_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -67,7 +77,7 @@ double controller_ns(const Controller& c, const std::vector<VecQ>& q, const std:
 
 struct SimResult {
   std::string name;
-  double median_ms = 0, min_ms = 0;
+  double median_ms = 0, min_ms = 0, median_cpu_ms = 0;
   double steps_per_interval = 0, rhs_per_interval = 0;
   double simulated_s = 0;
   std::string outcome;
@@ -77,13 +87,15 @@ SimResult time_simulation(const char* name, const Model& plant, const Controller
                           const VecQ& q0, const VecQ& dq0, int runs) {
   opt.record = false;
   Simulator sim(plant, c, opt);
-  std::vector<double> ms;
+  std::vector<double> ms, cpu_ms;
   long steps = 0, rhs = 0;
   for (int r = 0; r < runs; ++r) {
     const long steps0 = sim.solver_steps(), rhs0 = sim.rhs_evaluations();
     sim.reset(q0, dq0);
     const auto t0 = Clock::now();
+    const double c0 = thread_cpu_seconds();
     sim.run();
+    cpu_ms.push_back((thread_cpu_seconds() - c0) * 1e3);
     ms.push_back(seconds_since(t0) * 1e3);
     steps = sim.solver_steps() - steps0;
     rhs = sim.rhs_evaluations() - rhs0;
@@ -92,6 +104,7 @@ SimResult time_simulation(const char* name, const Model& plant, const Controller
   s.name = name;
   s.median_ms = median(ms);
   s.min_ms = *std::min_element(ms.begin(), ms.end());
+  s.median_cpu_ms = median(cpu_ms);
   s.simulated_s = sim.time();
   const double intervals = sim.time() / 1e-3;
   s.steps_per_interval = static_cast<double>(steps) / intervals;
@@ -105,13 +118,15 @@ SimResult time_simulation(const char* name, const Model& plant, const Controller
 int main(int argc, char** argv) {
   std::string json, gait_file = BIPEDPBC_BENCH_GAIT;
   int runs = 15;
+  bool walk_only = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--json" && i + 1 < argc) json = argv[++i];
     else if (a == "--runs" && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
     else if (a == "--gait" && i + 1 < argc) gait_file = argv[++i];
+    else if (a == "--walk-only") walk_only = true;
     else {
-      std::fprintf(stderr, "usage: %s [--json PATH] [--runs N] [--gait FILE]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--json PATH] [--runs N] [--gait FILE] [--walk-only]\n", argv[0]);
       return 2;
     }
   }
@@ -136,6 +151,12 @@ int main(int argc, char** argv) {
   if (load > 0.5 * cpus) std::printf("WARNING: the machine is busy; check that median and min agree\n");
 
   const std::unique_ptr<Controller> ida = make_controller("ida-pbc", model, gait);
+  if (walk_only) {
+    const SimResult r = time_simulation("1 ms hold (default)", model, *ida, SimulationOptions{}, q0, dq0, runs);
+    std::printf("20-step walk, 1 ms hold: median %.2f ms wall, %.2f ms CPU (%s)\n", r.median_ms, r.median_cpu_ms,
+                r.outcome.c_str());
+    return 0;
+  }
   const std::unique_ptr<Controller> pbc = make_controller("pbc", model, gait);
   const std::unique_ptr<Controller> iol = make_controller("io-lin", model, gait);
 
@@ -154,9 +175,9 @@ int main(int argc, char** argv) {
     }
   }
   struct Row { const char* name; double ns; double target; };
-  const Row rows[] = {{"IdaPbc::compute", controller_ns(*ida, ring_q, ring_dq), 2000},
-                      {"PassivityHzd::compute", controller_ns(*pbc, ring_q, ring_dq), 0},
-                      {"IoLinearization::compute", controller_ns(*iol, ring_q, ring_dq), 0}};
+  const Row rows[] = {{"IdaPbc::compute", controller_ns(*ida, ring_q, ring_dq), 350},
+                      {"PassivityHzd::compute", controller_ns(*pbc, ring_q, ring_dq), 250},
+                      {"IoLinearization::compute", controller_ns(*iol, ring_q, ring_dq), 250}};
   std::printf("\n%-28s %10s %10s\n", "controller step", "ns/call", "target");
   for (const Row& r : rows)
     std::printf("%-28s %10.0f %10s\n", r.name, r.ns,
@@ -187,12 +208,13 @@ int main(int argc, char** argv) {
       time_simulation("from the orbit, real robot", model, *ida, real, orbit.q, orbit.dq, runs),
       time_simulation("from the orbit, motor lag", model, *ida, lag, orbit.q, orbit.dq, runs)};
   constexpr size_t kSims = sizeof sims / sizeof *sims;
-  std::printf("\n20-step walk, IdaPbc, rtol = atol = 1e-8, %d runs (target for the 1 ms hold: <= 50 ms)\n", runs);
-  std::printf("%-32s %10s %10s %12s %12s %10s\n", "set-up", "median ms", "min ms", "steps/1ms", "rhs/1ms", "sim s");
+  std::printf("\n20-step walk, IdaPbc, rtol = atol = 1e-8, %d runs (target for the 1 ms hold: <= 12 ms CPU)\n", runs);
+  std::printf("%-32s %10s %10s %10s %12s %12s %10s\n", "set-up", "median ms", "min ms", "CPU ms", "steps/1ms",
+              "rhs/1ms", "sim s");
   for (const SimResult& r : sims)
-    std::printf("%-32s %10.2f %10.2f %12.2f %12.2f %10.3f  %s\n", r.name.c_str(), r.median_ms, r.min_ms,
-                r.steps_per_interval, r.rhs_per_interval, r.simulated_s, r.outcome.c_str());
-  std::printf("1 ms hold: %s\n", sims[0].median_ms <= 50 ? "ok" : "MISS");
+    std::printf("%-32s %10.2f %10.2f %10.2f %12.2f %12.2f %10.3f  %s\n", r.name.c_str(), r.median_ms, r.min_ms,
+                r.median_cpu_ms, r.steps_per_interval, r.rhs_per_interval, r.simulated_s, r.outcome.c_str());
+  std::printf("1 ms hold: %s\n", sims[0].median_cpu_ms <= 12 ? "ok" : "MISS");
   const double extra = sims[4].median_ms / sims[3].median_ms - 1.0;
   std::printf("real-robot conditions: %+.1f %% against the ideal walk from the orbit (target <= +10 %%): %s\n",
               100 * extra, extra <= 0.10 ? "ok" : "MISS");
@@ -205,7 +227,8 @@ int main(int argc, char** argv) {
     out << "},\n  \"simulation\": [";
     for (size_t i = 0; i < kSims; ++i)
       out << (i ? "," : "") << "\n    {\"setup\": \"" << sims[i].name << "\", \"median_ms\": " << sims[i].median_ms
-          << ", \"min_ms\": " << sims[i].min_ms << ", \"steps_per_interval\": " << sims[i].steps_per_interval
+          << ", \"min_ms\": " << sims[i].min_ms << ", \"median_cpu_ms\": " << sims[i].median_cpu_ms
+          << ", \"steps_per_interval\": " << sims[i].steps_per_interval
           << ", \"rhs_per_interval\": " << sims[i].rhs_per_interval << ", \"simulated_s\": " << sims[i].simulated_s
           << "}";
     out << "\n  ]\n}\n";

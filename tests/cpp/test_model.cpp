@@ -122,19 +122,15 @@ TEST(Model, TorqueStepJumpsMatchTheTwoMotionsThatLeaveTheState) {
     VecX d3;
     d3 << j_after - j_before, rate_along_motion(model, q, dq, a_after, u_after, true) -
                                   rate_along_motion(model, q, dq, a_before, u_before, true);
-    // torque_step differences forward with a step of ~sqrt(eps): its truncation error reaches
-    // 3.6e-6 relative for these fast random states (this central difference agrees with itself
-    // at a quarter of its step to 1e-8). Its rounding error, ~eps |jerk| / h, does not shrink
-    // with du: ~1e-3 in D3, which over a 1 ms interval moves the offset by ~1e-13.
-    EXPECT_LT(error(step.d3, d3), 1e-5);
+    // torque_step's jump of x''' is exact: the difference is the central difference's own error.
+    EXPECT_LT(error(step.d3, d3), kFdTol);
     EXPECT_GT(step.d3.tail<kDof>().norm(), 1.0);  // a meaningful scale for the comparison
   }
 }
 
 TEST(Model, TorqueStepFromRestIsFinite) {
   // At rest, balanced (centre of mass over the stance foot) and held by the gravity torques, the
-  // motion after the step stays at rest (ddq = 0): the difference step must come from the motion
-  // before it, or it overflows.
+  // motion after the step stays at rest (ddq = 0): the jumps are those of the motion before it.
   const Model model;
   VecQ q = (VecQ() << 0.3, -0.2, 0.4, 0.6, 0.1).finished();
   for (int i = 0; i < 20; ++i) q[kUnactuated] -= model.center_of_mass(q).x() / model.center_of_mass(q).y();
@@ -150,7 +146,7 @@ TEST(Model, TorqueStepFromRestIsFinite) {
   VecX d3;
   d3 << j_after - j_before, rate_along_motion(model, q, dq, a_after, u_after, true) -
                                 rate_along_motion(model, q, dq, a_before, u_before, true);
-  EXPECT_LT(error(step.d3, d3), 1e-5);
+  EXPECT_LT(error(step.d3, d3), kFdTol);
   EXPECT_GT(step.d3.norm(), 1.0);
   // No step at all: nothing jumps, and nothing is divided by zero.
   Model::TorqueStep none;

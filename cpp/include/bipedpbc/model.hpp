@@ -108,8 +108,8 @@ class Model {
   /// What a step of the joint torques from u_before to u_after does at (q, dq), u held on both
   /// sides: the acceleration and stance force after it, and the jumps of the time derivatives
   /// x', x'' and x''' of x = (q, dq) (positions first, then velocities). The jumps of x' and x''
-  /// are exact (M ddq + h = B u and its time derivative are affine in u); the velocity part of
-  /// the x''' jump is a forward difference of the jerk along the two motions that leave x.
+  /// are exact (M ddq + h = B u and its time derivative are affine in u), and so is that of x'''
+  /// (the snap equation's terms that change with u, written out: no second evaluation).
   struct TorqueStep {
     VecQ ddq = VecQ::Zero();
     Vec2 stance_force = Vec2::Zero();
@@ -181,6 +181,9 @@ class Model {
   /// t and A dq (model.cpp).
   static VecQ rate_terms_linear_in_ddq(const MatQ& Sd, const VecQ& dphi, const VecQ& ddphi) noexcept;
   VecQ rate_terms_free_of_ddq(const LinkTrig& t, const VecQ& dphi) const noexcept;
+  /// A' times the jump of the snap equation's rest terms when the torque steps (model.cpp).
+  VecQ snap_jump_terms(const LinkTrig& t, const MatQ& Sd, const VecQ& w, const VecQ& a_after, const VecQ& a_before,
+                       const VecQ& alpha, const VecQ& beta) const noexcept;
 
   Parameters params_;
   MatQ A_;        // phi = A q

@@ -411,6 +411,37 @@ VecQ Model::rate_terms_free_of_ddq(const LinkTrig& t, const VecQ& dphi) const no
   return angles_transpose(r);
 }
 
+// The second time derivative, u held: M ddddq + A' R = 0 with (w = dphi, a = ddphi, j = dddphi,
+// dw_jk = w_j - w_k, da_jk = a_j - a_k; the diagonals of M_phi are constant)
+//   R_j = sum_k [(d2M_phi/dt2)_jk a_k + 2 (dM_phi/dt)_jk j_k + (d2Sd/dt2)_jk w_k^2 + 4 (dSd/dt)_jk w_k a_k
+//                + 2 Sd_jk a_k^2 + 2 Sd_jk w_k j_k] + d2/dt2 (-g b_j sin phi_j),
+//   (dM_phi/dt)_jk = -Sd_jk dw_jk,  (d2M_phi/dt2)_jk = -Cd_jk dw_jk^2 - Sd_jk da_jk,
+//   (dSd/dt)_jk = Cd_jk dw_jk,      (d2Sd/dt2)_jk = -Sd_jk dw_jk^2 + Cd_jk da_jk.
+// Across a torque step at fixed (q, dq), a jumps by alpha and j by beta, so
+//   dR_j = sum_k Sd_jk [3 (a+_k^2 - a-_k^2) - (a+_j a+_k - a-_j a-_k) + 2 (w_k - dw_jk) beta_k]
+//        + sum_k Cd_jk [(alpha_j - alpha_k) w_k^2 + (4 w_k - dw_jk) dw_jk alpha_k] - g b_j cos(phi_j) alpha_j,
+// returned as A' dR (the trigonometry, Sd and the factor of M are those of the state: no second
+// evaluation, as a finite difference of the jerk would need).
+VecQ Model::snap_jump_terms(const LinkTrig& t, const MatQ& Sd, const VecQ& w, const VecQ& a_after,
+                            const VecQ& a_before, const VecQ& alpha, const VecQ& beta) const noexcept {
+  VecQ r;
+#pragma GCC unroll 5
+  for (int j = 0; j < kDof; ++j) {
+    double sum = -params_.gravity * b_[j] * t.c[j] * alpha[j];
+#pragma GCC unroll 5
+    for (int k = 0; k < kDof; ++k) {
+      if (k == j) continue;
+      const double dw = w[j] - w[k];
+      const double Cd = D_(j, k) * (t.c[j] * t.c[k] + t.s[j] * t.s[k]);
+      sum += Sd(j, k) * (3.0 * (a_after[k] * a_after[k] - a_before[k] * a_before[k]) -
+                         (a_after[j] * a_after[k] - a_before[j] * a_before[k]) + 2.0 * (w[k] - dw) * beta[k]) +
+             Cd * ((alpha[j] - alpha[k]) * w[k] * w[k] + (4.0 * w[k] - dw) * dw * alpha[k]);
+    }
+    r[j] = sum;
+  }
+  return angles_transpose(r);
+}
+
 VecQ Model::jerk_at(const LinkTrig& t, const Ldlt<kDof>& f, const MatQ& Sd, const VecQ& dq, const VecQ& ddq) const noexcept {
   const VecQ dphi = angles(dq);
   return -ldlt_solve(f, rate_terms_linear_in_ddq(Sd, dphi, angles(ddq)) + rate_terms_free_of_ddq(t, dphi));
@@ -436,25 +467,14 @@ Status Model::torque_step(const VecQ& q, const VecQ& dq, const VecU& u_before, c
   VecQ b = VecQ::Zero();
   b.head<kActuated>() = u_after - u_before;
   const VecQ d_ddq = ldlt_solve(f, b);
-  const VecQ d_dddq = -ldlt_solve(f, rate_terms_linear_in_ddq(sine_weights(t), angles(dq), angles(d_ddq)));
-  // Jump of d/dt dddq: [j(q', v+, u_after) - j(q', v-, u_before) - d_dddq] / h, with q' = q + h dq
-  // and v+- = dq + h ddq+- (both motions leave (q, dq) with the same dq); one factorization at q'.
-  // h moves x by ~sqrt(eps) (1 + |x|) along the faster of the two motions. Both are (nearly) at
-  // rest only at rest with du (nearly) 0: all jumps are then below 1e-100 (|d_ddq| <= speed), and
-  // d3 keeps d_dddq on the positions and 0 on the velocities rather than an overflowing h.
+  const MatQ Sd = sine_weights(t);
+  const VecQ d_dddq = -ldlt_solve(f, rate_terms_linear_in_ddq(Sd, angles(dq), angles(d_ddq)));
+  // Jump of d/dt dddq, exact: both motions leave (q, dq) with the same dq (snap_jump_terms).
   const VecQ ddq_before = r.ddq - d_ddq;
-  const double speed = std::sqrt(dq.squaredNorm() + std::max(r.ddq.squaredNorm(), ddq_before.squaredNorm()));
+  const VecQ d_ddddq = -ldlt_solve(f, snap_jump_terms(t, Sd, angles(dq), angles(r.ddq), angles(ddq_before),
+                                                      angles(d_ddq), angles(d_dddq)));
   r.d1 << VecQ::Zero(), d_ddq;
   r.d2 << d_ddq, d_dddq;
-  r.d3 << d_dddq, VecQ::Zero();
-  if (speed < 1e-100) return Status::kOk;
-  const double h = 1.5e-8 * (1.0 + std::sqrt(q.squaredNorm() + dq.squaredNorm())) / speed;
-  const LinkTrig th = trig(q + h * dq);
-  Ldlt<kDof> fh;
-  if (!ldlt(mass_matrix_at(th), fh)) return Status::kNotPositiveDefinite;
-  const MatQ Sdh = sine_weights(th);
-  auto jerk_h = [&](const VecQ& v, const VecU& u) { return jerk_at(th, fh, Sdh, v, acceleration_at(th, fh, v, u)); };
-  const VecQ d_ddddq = (jerk_h(dq + h * r.ddq, u_after) - jerk_h(dq + h * ddq_before, u_before) - d_dddq) / h;
   r.d3 << d_dddq, d_ddddq;
   return r.d3.allFinite() && r.d2.allFinite() ? Status::kOk : Status::kNotFinite;
 }
