@@ -60,7 +60,20 @@ if(BIPEDPBC_CONTROL_ONLY)
   return()
 endif()
 
-find_package(SUNDIALS REQUIRED COMPONENTS cvode nvecserial)
+# CVODE: the optimized build of Debian's source that tools/build_sundials.sh leaves in
+# build/sundials when it is there (Debian's binaries are compiled without optimization), else
+# Debian's. Linked statically either way: one copy, and the extension and the FMU carry it.
+set(BIPEDPBC_SUNDIALS_PREFIX "${CMAKE_CURRENT_SOURCE_DIR}/build/sundials" CACHE PATH
+  "Prefix of an optimized SUNDIALS (tools/build_sundials.sh); used when it exists")
+unset(SUNDIALS_DIR CACHE)  # searched afresh: build/sundials may have appeared or gone
+if(EXISTS "${BIPEDPBC_SUNDIALS_PREFIX}/lib/cmake/sundials/SUNDIALSConfig.cmake")
+  find_package(SUNDIALS REQUIRED COMPONENTS cvode nvecserial PATHS "${BIPEDPBC_SUNDIALS_PREFIX}" NO_DEFAULT_PATH)
+  set(BIPEDPBC_SUNDIALS "optimized, ${BIPEDPBC_SUNDIALS_PREFIX}")
+else()
+  find_package(SUNDIALS REQUIRED COMPONENTS cvode nvecserial)
+  set(BIPEDPBC_SUNDIALS "Debian's, unoptimized (tools/build_sundials.sh builds a faster one)")
+endif()
+message(STATUS "bipedpbc: SUNDIALS ${SUNDIALS_VERSION}: ${BIPEDPBC_SUNDIALS}")
 find_package(nlohmann_json 3.2 REQUIRED)
 
 configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/bipedpbc/version.hpp @ONLY)
@@ -84,7 +97,7 @@ target_include_directories(bipedpbc PUBLIC
 # nlohmann_json is header-only and private to the parsers: consumers never need it.
 target_link_libraries(bipedpbc
   PUBLIC bipedpbc_control Eigen3::Eigen
-  PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+  PRIVATE SUNDIALS::cvode_static SUNDIALS::nvecserial_static $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 target_compile_features(bipedpbc PUBLIC cxx_std_17)
 target_compile_options(bipedpbc PRIVATE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -fno-math-errno>)

@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # Sets up everything bipedpbc needs on a Debian machine and installs it into ./.venv:
-# Debian packages (compiler, Eigen, SUNDIALS, GoogleTest, nlohmann-json), then the Python package
-# with its dependencies. Safe to run again: it installs only what is missing, rebuilds what changed.
+# Debian packages (compiler, Eigen, SUNDIALS, GoogleTest, nlohmann-json), CVODE rebuilt optimized
+# from Debian's source (tools/build_sundials.sh), then the Python package with its dependencies. Safe to run again: it installs only what is missing, rebuilds what changed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-debs=(g++ make libeigen3-dev libsundials-dev libgtest-dev nlohmann-json3-dev valgrind
+debs=(g++ make dpkg-dev libeigen3-dev libsundials-dev libgtest-dev nlohmann-json3-dev valgrind
       gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)  # the last three: the firmware test
 python3 -c 'import venv, ensurepip' 2>/dev/null || debs+=(python3-venv python3-dev)
 missing=()
@@ -30,6 +30,7 @@ fi
 .venv/bin/python -m pip install -q "scikit-build-core>=0.10" "pybind11>=2.12" "fmpy>=0.3" "pybind11-stubgen>=3" \
   "numpy>=1.22" cmake ninja 2>&1 \
   | grep -v '^WARNING: Location' || true
+PATH="$PWD/.venv/bin:$PATH" bash tools/build_sundials.sh  # CVODE optimized, from Debian's source
 echo "setup: building and installing bipedpbc into .venv (C++ core and FMU, about two minutes)"
 .venv/bin/python -m pip install -q --no-build-isolation ".[test,mujoco]" 2>&1 | grep -v '^WARNING: Location' || true
 # The C++ library for C++ consumers too (find_package(bipedpbc) with CMAKE_PREFIX_PATH=.venv):

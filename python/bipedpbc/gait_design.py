@@ -152,6 +152,7 @@ def design_gait(model: Optional[Model] = None, spec: Optional[DesignSpec] = None
     x0 = (initial if initial is not None else initial_guess(model, spec)).ravel()
     cache: Dict[bytes, Evaluation] = {}
     best = {"x": None, "cost": np.inf}  # best feasible point seen: SLSQP can wander off late
+    closest = {"x": None, "violation": np.inf}  # least infeasible, to restart from before any is feasible
 
     def violation(e: Evaluation) -> float:
         return max(float(np.abs(e.eq).max()), float(-min(e.ineq.min(), 0.0)))
@@ -164,6 +165,8 @@ def design_gait(model: Optional[Model] = None, spec: Optional[DesignSpec] = None
             e = evaluate(model, x.reshape(4, 5), spec)
             if e.feasible_structure and violation(e) < 1e-7 and e.cost < best["cost"]:
                 best.update(x=x.copy(), cost=e.cost)
+            if e.feasible_structure and violation(e) < closest["violation"]:
+                closest.update(x=x.copy(), violation=violation(e))
             cache[key] = e
         return cache[key]
 
@@ -191,7 +194,14 @@ def design_gait(model: Optional[Model] = None, spec: Optional[DesignSpec] = None
         if res.success and violation(ev(res.x)) < 1e-7:
             break
         if best["x"] is None:
-            x = res.x
+            # Nothing feasible yet: SLSQP's last point can be far off (its line search gives up
+            # where the linearized constraints are incompatible); go on from the least infeasible.
+            if closest["x"] is not None and not np.allclose(x, closest["x"]):
+                say(f"  SLSQP stopped ({res.message}); restarting from the least infeasible point "
+                    f"(violation {closest['violation']:.1e})")
+                x = closest["x"]
+            else:
+                x = res.x
             continue
         say(f"  SLSQP stopped ({res.message}); restarting from the best feasible point")
         if attempt > 0 and np.allclose(x, best["x"]):

@@ -18,8 +18,8 @@ add_executable(bipedpbc_tests
   test_math.cpp
 )
 # SUNDIALS directly too: test_ode compares the wrapper with a plain CVODE set-up.
-target_link_libraries(bipedpbc_tests PRIVATE bipedpbc::bipedpbc GTest::gtest_main SUNDIALS::cvode_shared
-                                             SUNDIALS::nvecserial_shared)
+target_link_libraries(bipedpbc_tests PRIVATE bipedpbc::bipedpbc GTest::gtest_main SUNDIALS::cvode_static
+                                             SUNDIALS::nvecserial_static)
 target_compile_options(bipedpbc_tests PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
 # One ctest test per TEST(); each runs in its own process, so an Eigen malloc-guard abort
 # fails only that test. The slowest, the tolerance scan of the simulator, takes 0.5 s in Release

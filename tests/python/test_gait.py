@@ -586,7 +586,8 @@ def _assert_design_verified(model, g):
 
 
 def test_design_converges_from_other_initial_guess(model):
-    """The brief's case: a knee-bent, more upright initial guess (~0.5 s to fail at present)."""
+    """The brief's case: a knee-bent, more upright initial guess. SLSQP loses its way before any
+    point is feasible and goes on from the least infeasible one it saw (~30 s)."""
     g, _ = _design(model, 21, 16, knee=0.4, torso=0.05, swing_knee_lift=0.9)
     _assert_design_verified(model, g)
 
