@@ -1,4 +1,5 @@
 #include "bipedpbc/ode.hpp"
+#include "bipedpbc/types.hpp"
 
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
@@ -18,9 +19,12 @@ namespace {
 // argument to the stack and costs ~300 instructions for 10 elements), and CVODE spends most of
 // a step in these vector kernels. The serial vector's operations table is public API, so the
 // ones CVODE uses per step are replaced by these optimized loops (same definitions; outputs may
-// alias inputs, so every element is read before it is written).
+// alias inputs, so every element is read before it is written). Kernels<kStateSize> know the
+// simulator's length at compile time, so their loops unroll into SSE2 pairs (each element is
+// computed as in the loop: the same bits); Kernels<0> serve any length.
+template <int N>
 struct SerialKernels {
-  static sunindextype n(N_Vector v) { return NV_LENGTH_S(v); }
+  static sunindextype n(N_Vector v) { return N > 0 ? N : NV_LENGTH_S(v); }
   static double* d(N_Vector v) { return NV_DATA_S(v); }
   static void linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
     const double *xd = d(x), *yd = d(y);
@@ -118,7 +122,9 @@ OdeSolver::OdeSolver(int n, OdeRhs rhs, void* user, const OdeOptions& options, i
   N_Vector y = N_VNew_Serial(n, ctx);
   y_ = y;
   if (y != nullptr) {
-    SerialKernels::install(y);  // CVODE's own vectors are clones of y and share its kernels
+    // CVODE's own vectors are clones of y and share its kernels.
+    if (n == kStateSize) SerialKernels<kStateSize>::install(y);
+    else SerialKernels<0>::install(y);
     N_VConst(0.0, y);
   }
   const bool adams = options.method == OdeOptions::Method::kAdams;
