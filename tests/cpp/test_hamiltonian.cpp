@@ -62,6 +62,31 @@ TEST(Hamiltonian, PhFormDerivativesSkewnessAndPartition) {
   }
 }
 
+TEST(Hamiltonian, TheLawsFormIsThePhFormWithDTAlongTheVelocity) {
+  // ph_rate_at (what IDA-PBC uses): T, S, grad V as ph_form_at's, and dT/dt = sum_i dT/dq_i dq_i
+  // to rounding (one product instead of four: the sums run in another order).
+  const Model model;
+  Random rng;
+  for (int n = 0; n < kSamples; ++n) {
+    const VecQ q = rng.vec_q(-1.5, 1.5), dq = rng.vec_q(-3, 3);
+    const ModelTerms m = model.terms(q, dq, ModelTerms::kMass | ModelTerms::kSineWeights | ModelTerms::kGravity);
+    PhForm f;
+    PhRate r;
+    VecQ p_form, p_rate;
+    ASSERT_EQ(ph_form_at(m, dq, f, p_form), Status::kOk);
+    ASSERT_EQ(ph_rate_at(m, dq, r, p_rate), Status::kOk);
+    EXPECT_EQ(r.T, f.T);
+    EXPECT_EQ(r.S, f.S);
+    EXPECT_EQ(r.grad_V, f.grad_V);
+    EXPECT_EQ(p_rate, p_form);
+    MatQ dT_dt = MatQ::Zero();
+    for (int i = 0; i < kActuated; ++i) dT_dt += f.dT[i] * dq[i];
+    EXPECT_LT(error(r.dT_dt, dT_dt), 1e-14);
+    const MatQ upper = r.dT_dt.triangularView<Eigen::StrictlyUpper>();
+    EXPECT_EQ(upper, MatQ::Zero());
+  }
+}
+
 TEST(Hamiltonian, MomentaAndEnergy) {
   const Model model;
   Random rng;

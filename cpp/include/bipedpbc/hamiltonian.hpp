@@ -19,6 +19,15 @@ struct PhForm {
   VecQ grad_V;                     ///< dV/dq
 };
 
+/// The pH form as a control law uses it at (q, dq): dT/dt = sum_i dT/dq_i dq_i in place of the
+/// n - 1 partials (one triangular product instead of n - 1).
+struct PhRate {
+  MatQ T;       ///< lower triangular, M^{-1} = T T'
+  MatQ dT_dt;   ///< dT/dt along dq (lower triangular)
+  MatQ S;       ///< skew-symmetric gyroscopic matrix S(q, p)
+  VecQ grad_V;  ///< dV/dq
+};
+
 /// The blocks of T and S the controller uses (paper eq. 15): T_aa = T[0:4, 0:4],
 /// T_au = T[4, 0:4]' (the coupling row), t_uu = T[4, 4], S_aa = S[0:4, 0:4], S_au = S[0:4, 4].
 struct PhPartition {
@@ -41,7 +50,13 @@ Status ph_form_from_velocity(const Model& model, const VecQ& q, const VecQ& dq, 
 /// The same from terms already evaluated at q (with kMass, kSineWeights and kGravity).
 Status ph_form_at(const ModelTerms& terms, const VecQ& dq, PhForm& form, VecQ& p) noexcept;
 
-PhPartition partition(const PhForm& form) noexcept;
+/// T, dT/dt, S and grad V at (q, dq) from terms evaluated there (kMass, kSineWeights, kGravity),
+/// and the momenta p = T^{-1} dq.
+Status ph_rate_at(const ModelTerms& terms, const VecQ& dq, PhRate& form, VecQ& p) noexcept;
+
+PhPartition partition(const MatQ& T, const MatQ& S) noexcept;
+inline PhPartition partition(const PhForm& form) noexcept { return partition(form.T, form.S); }
+inline PhPartition partition(const PhRate& form) noexcept { return partition(form.T, form.S); }
 
 /// p = T^{-1} dq. kNotPositiveDefinite if M cannot be factored.
 Status momenta(const Model& model, const VecQ& q, const VecQ& dq, VecQ& p) noexcept;

@@ -26,11 +26,12 @@ MatQ angles(const MatQ& X) noexcept {
 //   W_0 = -(P_0 + P_1),  W_1 = -(P_3 + P_4),  W_2 = P_0,  W_3 = P_4.
 // (These are the columns of A hard-coded in Model::angles(); the tests check dT against finite
 // differences.) Only lower triangles are formed (W and P_j are symmetric; T, X, dT lower).
-void complete_form(const MatQ& Sd, const VecQ& p, PhForm& f) noexcept {
-  const MatQ& T = f.T;
+using Partials = std::array<MatQ, kActuated>;
+
+// X_i = T^{-1} dT/dq_i (lower triangular) and S, from Sd, T and p.
+void partials_and_gyroscopic(const MatQ& Sd, const MatQ& T, const VecQ& p, Partials& X, MatQ& S) noexcept {
   const MatQ B = angles(T);
   const MatQ R = Sd * B;
-  std::array<MatQ, 4> X;  // X_i: strict lower triangle of W_i plus half its diagonal; zero above
 #pragma GCC unroll 5
   for (int b = 0; b < kDof; ++b) {
 #pragma GCC unroll 5
@@ -50,19 +51,6 @@ void complete_form(const MatQ& Sd, const VecQ& p, PhForm& f) noexcept {
   }
   MatQ JT = MatQ::Zero();
   for (int i = 0; i < kActuated; ++i) {
-    MatQ& dT = f.dT[i];  // T X_i, lower triangular
-#pragma GCC unroll 5
-    for (int b = 0; b < kDof; ++b) {
-#pragma GCC unroll 5
-      for (int a = 0; a < b; ++a) dT(a, b) = 0.0;
-#pragma GCC unroll 5
-      for (int a = b; a < kDof; ++a) {
-        double y = 0.0;
-#pragma GCC unroll 5
-        for (int c = b; c <= a; ++c) y += T(a, c) * X[i](c, b);
-        dT(a, b) = y;
-      }
-    }
     // Column i of J is dT_i' p0 = X_i' p; J T = sum_i J[:, i] T[i, :] (T[i, k] = 0 for k > i).
     VecQ Jc;
 #pragma GCC unroll 5
@@ -74,7 +62,31 @@ void complete_form(const MatQ& Sd, const VecQ& p, PhForm& f) noexcept {
     }
     for (int k = 0; k <= i; ++k) JT.col(k) += Jc * T(i, k);
   }
-  f.S = JT - JT.transpose();
+  S = JT - JT.transpose();
+}
+
+// T X for lower triangular T and X.
+MatQ lower_product(const MatQ& T, const MatQ& X) noexcept {
+  MatQ Y;
+#pragma GCC unroll 5
+  for (int b = 0; b < kDof; ++b) {
+#pragma GCC unroll 5
+    for (int a = 0; a < b; ++a) Y(a, b) = 0.0;
+#pragma GCC unroll 5
+    for (int a = b; a < kDof; ++a) {
+      double y = 0.0;
+#pragma GCC unroll 5
+      for (int c = b; c <= a; ++c) y += T(a, c) * X(c, b);
+      Y(a, b) = y;
+    }
+  }
+  return Y;
+}
+
+void complete_form(const MatQ& Sd, const VecQ& p, PhForm& f) noexcept {
+  Partials X;
+  partials_and_gyroscopic(Sd, f.T, p, X, f.S);
+  for (int i = 0; i < kActuated; ++i) f.dT[i] = lower_product(f.T, X[i]);  // dT_i = T X_i
 }
 
 }  // namespace
@@ -104,18 +116,31 @@ Status ph_form_at(const ModelTerms& m, const VecQ& dq, PhForm& f, VecQ& p) noexc
   return Status::kOk;
 }
 
+Status ph_rate_at(const ModelTerms& m, const VecQ& dq, PhRate& f, VecQ& p) noexcept {
+  f.grad_V = m.gravity;
+  const Status s = inverse_cholesky_factor(m.M, f.T);
+  if (s != Status::kOk) return s;
+  p = f.T.triangularView<Eigen::Lower>().solve(dq);
+  Partials X;
+  partials_and_gyroscopic(m.Sd, f.T, p, X, f.S);
+  MatQ Xdq = X[0] * dq[0];  // dT/dt = sum_i T X_i dq_i = T (sum_i X_i dq_i): one product
+  for (int i = 1; i < kActuated; ++i) Xdq += X[i] * dq[i];
+  f.dT_dt = lower_product(f.T, Xdq);
+  return Status::kOk;
+}
+
 Status ph_form_from_velocity(const Model& model, const VecQ& q, const VecQ& dq, PhForm& f, VecQ& p) noexcept {
   return ph_form_at(model.terms(q, dq, kPhTerms), dq, f, p);
 }
 
-PhPartition partition(const PhForm& f) noexcept {
+PhPartition partition(const MatQ& T, const MatQ& S) noexcept {
   PhPartition r;
   constexpr int a = kActuated, u = kUnactuated;
-  r.T_aa = f.T.topLeftCorner<a, a>();
-  r.T_au = f.T.block<1, a>(u, 0).transpose();
-  r.t_uu = f.T(u, u);
-  r.S_aa = f.S.topLeftCorner<a, a>();
-  r.S_au = f.S.block<a, 1>(0, u);
+  r.T_aa = T.topLeftCorner<a, a>();
+  r.T_au = T.block<1, a>(u, 0).transpose();
+  r.t_uu = T(u, u);
+  r.S_aa = S.topLeftCorner<a, a>();
+  r.S_au = S.block<a, 1>(0, u);
   return r;
 }
 

@@ -68,9 +68,9 @@ Status IdaPbc::compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const 
   constexpr int na = kActuated, iu = kUnactuated;
   const ModelTerms m = model_.terms(
       q, dq, ModelTerms::kTheta | ModelTerms::kBias | ModelTerms::kMass | ModelTerms::kSineWeights | ModelTerms::kGravity);
-  PhForm f;
+  PhRate f;
   VecQ p;
-  const Status sf = ph_form_at(m, dq, f, p);
+  const Status sf = ph_rate_at(m, dq, f, p);
   if (sf != Status::kOk) return sf;
   VecU hd, dhd, ddhd;
   constraint_outputs(constraints_, q, dq, m, out, hd, dhd, ddhd);
@@ -89,9 +89,8 @@ Status IdaPbc::compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const 
   const VecU TinvR1q = Taa_inv * R1q;
   out.w2 = TinvR1q + p_tilde;
 
-  // d/dt T_aa^{-1} = -T_aa^{-1} dT_aa/dt T_aa^{-1}, with dT/dt = sum_i dT/dq_i dq_i.
-  MatU dTaa = MatU::Zero();
-  for (int i = 0; i < na; ++i) dTaa.noalias() += f.dT[i].topLeftCorner<na, na>() * dq[i];
+  // d/dt T_aa^{-1} = -T_aa^{-1} dT_aa/dt T_aa^{-1}.
+  const MatU dTaa = f.dT_dt.topLeftCorner<na, na>();
   const MatU dTaa_inv = -Taa_inv * dTaa * Taa_inv;
 
   // ddtheta = ddtheta0 + g' u, from ddq = M^{-1}(B u - N) with M^{-1} = T T' and N = C dq + G.
