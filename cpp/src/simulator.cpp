@@ -81,7 +81,7 @@ struct SimulatorCallbacks {
     g[2] = p.stance_knee.y();
     g[3] = p.swing_knee.y();
     g[4] = p.torso_top.y();
-    g[5] = s->plant_.theta_terms_at(tr, VecQ::Zero()).theta - (s->theta_plus_ - s->opt_.backward_margin);
+    g[5] = s->plant_.theta_at(tr) - (s->theta_plus_ - s->opt_.backward_margin);
     g[6] = g[7] = 1.0;  // positive: no event
     if (s->opt_.unilateral_contact || s->opt_.enforce_friction) {
       // The stance foot's force between control instants (its jumps at the instants, when the
@@ -123,6 +123,8 @@ Simulator::Simulator(const Model& plant, const Controller& controller, const Sim
       sensing_(options.sensing.any()),
       actuating_(options.actuators.any()),
       lag_(options.actuators.time_constant > 0) {
+  share_terms_ = controller.terms_needed() != 0 && !sensing_ && controller.model().parameters() == plant.parameters();
+  shared_needs_ = controller.terms_needed() | ModelTerms::kTorqueStep;
   try {
     controller.gait().check_against(plant);
   } catch (const Error& e) {
@@ -183,6 +185,7 @@ void Simulator::end(Outcome o, std::string reason) noexcept {
 // A control instant: the controller sees the state through the sensors, and its command reaches
 // the joints through the motors. With both ideal it sees (q, dq) and u is its command.
 bool Simulator::sample_control(Instant when) noexcept {
+  sample_terms_fresh_ = false;
   const Sensor::Reading* seen = nullptr;
   if (sensing_) {
     if (when == Instant::kStart) {
@@ -209,7 +212,16 @@ bool Simulator::sample_control(Instant when) noexcept {
       }
     }
   }
-  const Status s = seen ? controller_.compute(seen->q, seen->dq, control_) : controller_.compute(q_, dq_, control_);
+  Status s;
+  if (seen) {
+    s = controller_.compute(seen->q, seen->dq, control_);
+  } else if (share_terms_ && q_.allFinite() && dq_.allFinite()) {
+    sample_terms_ = plant_.terms(q_, dq_, shared_needs_);
+    sample_terms_fresh_ = true;
+    s = controller_.compute_at(sample_terms_, q_, dq_, control_);
+  } else {
+    s = controller_.compute(q_, dq_, control_);
+  }
   if (s != Status::kOk) {
     end(Outcome::kSolverFailure, std::string("controller failed: ") + to_string(s));
     return false;
@@ -282,7 +294,10 @@ bool Simulator::contact_admissible(const Vec2& F) noexcept {
 
 bool Simulator::absorb_torque_jump(const VecU& u_before) noexcept {
   Model::TorqueStep j;
-  const Status status = plant_.torque_step(q_, dq_, u_before + disturbance_, u_applied_ + disturbance_, j);
+  const VecU before = u_before + disturbance_, after = u_applied_ + disturbance_;
+  const Status status = sample_terms_fresh_ ? plant_.torque_step_at(sample_terms_, dq_, before, after, j)
+                                            : plant_.torque_step(q_, dq_, before, after, j);
+  sample_terms_fresh_ = false;
   if (status != Status::kOk) {
     end(Outcome::kSolverFailure, std::string("plant dynamics at the torque step: ") + to_string(status));
     return false;

@@ -22,6 +22,15 @@ class Controller {
   /// The controller's own model.
   virtual const Model& model() const noexcept = 0;
   const Gait& gait() const noexcept { return gait_; }
+  /// The ModelTerms::Need flags compute_at() reads; 0 (the default) if it evaluates its own.
+  virtual unsigned terms_needed() const noexcept { return 0; }
+  /// compute() from terms already evaluated at (q, dq), with at least terms_needed(), by a model
+  /// with this controller's parameters (q, dq finite): the simulator evaluates them once per
+  /// sample for the controller and the plant. The default ignores them.
+  virtual Status compute_at(const ModelTerms& terms, const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept {
+    (void)terms;
+    return compute(q, dq, out);
+  }
 
  protected:
   /// Validates the gait (throws Error naming the problem).
@@ -43,6 +52,10 @@ class LawController : public Controller {
   }
   const char* name() const noexcept final { return law_.name(); }
   const Model& model() const noexcept final { return law_.model(); }
+  unsigned terms_needed() const noexcept final { return law_.terms_needed(); }
+  Status compute_at(const ModelTerms& terms, const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept final {
+    return law_.compute_at(terms, q, dq, out);
+  }
   const L& law() const noexcept { return law_; }
 
  protected:

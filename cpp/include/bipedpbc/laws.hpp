@@ -47,7 +47,14 @@ namespace control {
 class Law {
  public:
   /// Torques and diagnostics at the state (q, dq). Non-kOk status: `out` is not usable.
-  virtual Status compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept = 0;
+  Status compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept;
+  /// The same from the model's terms at (q, dq) that a caller has already evaluated (with at
+  /// least terms_needed(), from a model with the law's parameters; q, dq finite): the simulator
+  /// shares one evaluation between the law and the plant.
+  virtual Status compute_at(const ModelTerms& terms, const VecQ& q, const VecQ& dq,
+                            ControlOutput& out) const noexcept = 0;
+  /// The ModelTerms::Need flags compute_at reads.
+  virtual unsigned terms_needed() const noexcept = 0;
   /// The name the registry knows the law by (e.g. "ida-pbc").
   virtual const char* name() const noexcept = 0;
   const Model& model() const noexcept { return model_; }
@@ -76,7 +83,10 @@ class Law {
 class IdaPbc final : public Law {
  public:
   Status init(const Model& model, const VirtualConstraints& constraints, const MatU& R1, const MatU& R2) noexcept;
-  Status compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept override;
+  Status compute_at(const ModelTerms& terms, const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept override;
+  unsigned terms_needed() const noexcept override {
+    return ModelTerms::kTheta | ModelTerms::kBias | ModelTerms::kMass | ModelTerms::kSineWeights | ModelTerms::kGravity;
+  }
   const char* name() const noexcept override { return "ida-pbc"; }
   const MatU& R1() const noexcept { return R1_; }
   const MatU& R2() const noexcept { return R2_; }
@@ -101,14 +111,20 @@ class OutputGainLaw : public Law {
 /// V = 1/2 dy' Mbar dy + 1/2 y' Kp y has dV/dt = -dy' Kd dy in nominal conditions (docs/controllers.md).
 class PassivityHzd final : public OutputGainLaw {
  public:
-  Status compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept override;
+  Status compute_at(const ModelTerms& terms, const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept override;
+  unsigned terms_needed() const noexcept override {
+    return ModelTerms::kTheta | ModelTerms::kBias | ModelTerms::kMassFactor | ModelTerms::kMassRate;
+  }
   const char* name() const noexcept override { return "pbc"; }
 };
 
 /// Classical HZD input-output linearization: ddy = -Kp y - Kd dy exactly (nominal model).
 class IoLinearization final : public OutputGainLaw {
  public:
-  Status compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept override;
+  Status compute_at(const ModelTerms& terms, const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept override;
+  unsigned terms_needed() const noexcept override {
+    return ModelTerms::kTheta | ModelTerms::kBias | ModelTerms::kMassFactor;
+  }
   const char* name() const noexcept override { return "io-lin"; }
 };
 
@@ -116,7 +132,10 @@ class IoLinearization final : public OutputGainLaw {
 /// what the model-based laws add (and how a law is added: docs/architecture.md).
 class OutputPd final : public OutputGainLaw {
  public:
-  Status compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept override;
+  Status compute_at(const ModelTerms& terms, const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept override;
+  unsigned terms_needed() const noexcept override {
+    return ModelTerms::kTheta;
+  }
   const char* name() const noexcept override { return "pd"; }
 };
 

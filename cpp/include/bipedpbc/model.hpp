@@ -118,6 +118,9 @@ class Model {
   /// kNotPositiveDefinite if M cannot be factored, kNotFinite if a jump is not finite.
   Status torque_step(const VecQ& q, const VecQ& dq, const VecU& u_before, const VecU& u_after,
                      TorqueStep& out) const noexcept;
+  /// The same from terms at (q, dq) with kTorqueStep (at least).
+  Status torque_step_at(const ModelTerms& terms, const VecQ& dq, const VecU& u_before, const VecU& u_after,
+                        TorqueStep& out) const noexcept;
 
   // ---- impact ----------------------------------------------------------------------------
   /// Rigid impact of the swing foot at (q, dq): the striking foot sticks, the old stance foot is
@@ -155,6 +158,8 @@ class Model {
     double curvature;
   };
   ThetaTerms theta_terms_at(const LinkTrig& t, const VecQ& v) const noexcept;
+  /// theta alone from the stance-leg entries of t.
+  double theta_at(const LinkTrig& t) const noexcept;
   /// Sd_jk = D_jk sin(phi_j - phi_k) (antisymmetric): dM_phi/dq_i = Sd D_i - D_i Sd with
   /// D_i = diag(A e_i), so the partials of M need Sd and products with A only.
   MatQ sine_weights(const LinkTrig& t) const noexcept;
@@ -207,6 +212,7 @@ struct ModelTerms {
     kMassRate = 16u,     ///< dM = dM/dt
     kSineWeights = 32u,  ///< Sd = Model::sine_weights
     kGravity = 64u,      ///< gravity = G(q)
+    kTorqueStep = kBias | kMassFactor | kSineWeights,  ///< what Model::torque_step_at reads
   };
   LinkTrig trig;
   double theta = 0, dtheta = 0;

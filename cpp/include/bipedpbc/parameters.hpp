@@ -15,6 +15,10 @@ struct Link {
   double length = 0;   ///< m, > 0
   double com = 0;      ///< m, in [0, length]
   double inertia = 0;  ///< kg m^2 about the CoM, >= 0
+
+  bool operator==(const Link& o) const noexcept {
+    return mass == o.mass && length == o.length && com == o.com && inertia == o.inertia;
+  }
 };
 
 /// How the relative errors s_i of a perturbed parameter set are drawn.
@@ -53,6 +57,12 @@ struct Parameters {
   void validate() const;
 
   double total_mass() const noexcept { return torso.mass + 2 * (femur.mass + tibia.mass); }
+  /// Every field equal: two models built from them compute the same bits.
+  bool operator==(const Parameters& o) const noexcept {
+    return torso == o.torso && femur == o.femur && tibia == o.tibia && gravity == o.gravity &&
+           rotor_inertia == o.rotor_inertia && gear_ratio == o.gear_ratio;
+  }
+  bool operator!=(const Parameters& o) const noexcept { return !(*this == o); }
 
   /// The uncertainty protocol (docs/uncertainty.md): every mass, inertia and CoM distance (and,
   /// with `lengths`, every link length) is scaled by (1 + fraction * s_i), s_i drawn in that fixed

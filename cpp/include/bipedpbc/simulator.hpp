@@ -164,6 +164,12 @@ class Simulator {
   Sensor sensor_;
   Actuator actuator_;
   bool sensing_, actuating_, lag_;  // which real-robot conditions are on
+  // When the controller's model is the plant's and it sees the true state, one evaluation of the
+  // model's terms per sample serves the law and the torque-step absorption (the same bits as two).
+  bool share_terms_ = false;
+  unsigned shared_needs_ = 0;
+  ModelTerms sample_terms_;
+  bool sample_terms_fresh_ = false;  // sample_terms_ are those of (q_, dq_) now
   RunStats stats_;
   double foot_x_ = 0.0;
   bool need_reset_ = true;

@@ -23,6 +23,12 @@ Status check_gain(const MatU& K) noexcept {
 
 namespace control {
 
+Status Law::compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept {
+  if (!ready_) return Status::kNotInitialized;
+  if (!q.allFinite() || !dq.allFinite()) return Status::kNotFinite;
+  return compute_at(model_.terms(q, dq, terms_needed()), q, dq, out);
+}
+
 Status Law::init(const Model& model, const VirtualConstraints& constraints) noexcept {
   if (constraints.check() != ConstraintProblem::kNone) return Status::kInvalidArgument;
   model_ = model;
@@ -62,12 +68,9 @@ Status IdaPbc::init(const Model& model, const VirtualConstraints& constraints, c
   return init_with_gains(model, constraints, R1, R2, R1_, R2_);
 }
 
-Status IdaPbc::compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept {
+Status IdaPbc::compute_at(const ModelTerms& m, const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept {
   if (!ready_) return Status::kNotInitialized;
-  if (!q.allFinite() || !dq.allFinite()) return Status::kNotFinite;
   constexpr int na = kActuated, iu = kUnactuated;
-  const ModelTerms m = model_.terms(
-      q, dq, ModelTerms::kTheta | ModelTerms::kBias | ModelTerms::kMass | ModelTerms::kSineWeights | ModelTerms::kGravity);
   PhRate f;
   VecQ p;
   const Status sf = ph_rate_at(m, dq, f, p);
@@ -122,12 +125,10 @@ Status OutputGainLaw::init(const Model& model, const VirtualConstraints& constra
   return init_with_gains(model, constraints, Kp, Kd, Kp_, Kd_);
 }
 
-Status PassivityHzd::compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept {
+Status PassivityHzd::compute_at(const ModelTerms& m, const VecQ& q, const VecQ& dq,
+                                ControlOutput& out) const noexcept {
   if (!ready_) return Status::kNotInitialized;
-  if (!q.allFinite() || !dq.allFinite()) return Status::kNotFinite;
   constexpr int na = kActuated, iu = kUnactuated;
-  const ModelTerms m =
-      model_.terms(q, dq, ModelTerms::kTheta | ModelTerms::kBias | ModelTerms::kMassFactor | ModelTerms::kMassRate);
   if (!m.mass_factored) return Status::kNotPositiveDefinite;
   const MatQ& M = m.M;
   const VecQ& N = m.bias;
@@ -162,11 +163,10 @@ Status PassivityHzd::compute(const VecQ& q, const VecQ& dq, ControlOutput& out) 
 
 // ---- input-output linearization -------------------------------------------------------------
 
-Status IoLinearization::compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept {
+Status IoLinearization::compute_at(const ModelTerms& m, const VecQ& q, const VecQ& dq,
+                                   ControlOutput& out) const noexcept {
   if (!ready_) return Status::kNotInitialized;
-  if (!q.allFinite() || !dq.allFinite()) return Status::kNotFinite;
   constexpr int na = kActuated;
-  const ModelTerms m = model_.terms(q, dq, ModelTerms::kTheta | ModelTerms::kBias | ModelTerms::kMassFactor);
   if (!m.mass_factored) return Status::kNotPositiveDefinite;
   VecU hd, dhd, ddhd;
   constraint_outputs(constraints_, q, dq, m, out, hd, dhd, ddhd);
@@ -185,11 +185,10 @@ Status IoLinearization::compute(const VecQ& q, const VecQ& dq, ControlOutput& ou
 
 // ---- output PD ---------------------------------------------------------------------------------
 
-Status OutputPd::compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept {
+Status OutputPd::compute_at(const ModelTerms& m, const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept {
   if (!ready_) return Status::kNotInitialized;
-  if (!q.allFinite() || !dq.allFinite()) return Status::kNotFinite;
   VecU hd, dhd, ddhd;
-  constraint_outputs(constraints_, q, dq, model_.terms(q, dq, ModelTerms::kTheta), out, hd, dhd, ddhd);
+  constraint_outputs(constraints_, q, dq, m, out, hd, dhd, ddhd);
   out.u = -Kp_ * out.y - Kd_ * out.dy;
   // V = 1/2 dy' dy + 1/2 y' Kp y: a measure of the error, not a Lyapunov function of this law.
   out.lyapunov = 0.5 * (out.dy.squaredNorm() + out.y.dot(Kp_ * out.y));

@@ -88,6 +88,12 @@ void sincos(double x, double& s, double& c) noexcept {
     c = 1.0;
     return;
   }
+  if (std::fabs(x) <= 0x1.921fb54442d18p-1) {  // |x| <= pi/4 (most link angles): r = x, no reduction
+    const double z = x * x, hz = 0.5 * z, w = 1.0 - hz;
+    s = x + x * (z * horner(kSin, z));
+    c = w + (((1.0 - w) - hz) + z * z * horner(kCos, z));
+    return;
+  }
   // x = k pi/2 + r, |r| <= pi/4, r = hi + lo.
   const double k = (x * kTwoOverPi + kRoundShift) - kRoundShift;
   const double a = x - k * kPio2Part1;  // exact: k * part1 fits 53 bits, and Sterbenz

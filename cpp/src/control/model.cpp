@@ -184,6 +184,11 @@ double Model::theta_curvature(const VecQ& q, const VecQ& v) const noexcept {
   return theta_terms_at(hip_trig(q), v).curvature;
 }
 
+double Model::theta_at(const LinkTrig& t) const noexcept {
+  const double a0 = hip_[kStanceTibia], a1 = hip_[kStanceFemur];
+  return math::atan2(a0 * t.s[0] + a1 * t.s[1], a0 * t.c[0] + a1 * t.c[1]);
+}
+
 Model::ThetaTerms Model::theta_terms_at(const LinkTrig& t, const VecQ& v) const noexcept {
   // The hip is a0 (sin, cos)(phi0) + a1 (sin, cos)(phi1) (stance tibia and femur) and
   // theta = atan2(x, z). Along q + e v: x' = sum_k a_k cos(phi_k) phi_k',
@@ -194,7 +199,7 @@ Model::ThetaTerms Model::theta_terms_at(const LinkTrig& t, const VecQ& v) const 
   const double xc0 = a0 * t.c[0], xc1 = a1 * t.c[1];  // dx/dphi_k
   const double zs0 = -a0 * t.s[0], zs1 = -a1 * t.s[1];  // dz/dphi_k
   ThetaTerms r;
-  r.theta = math::atan2(x, z);
+  r.theta = theta_at(t);
   // d theta/dphi_k = (z dx/dphi_k - x dz/dphi_k) / r2 for k = 0, 1, then through A'.
   const double g0 = (z * xc0 - x * zs0) / r2, g1 = (z * xc1 - x * zs1) / r2;
   r.grad << -(g0 + g1), 0.0, g0, 0.0, g0 + g1;
@@ -458,16 +463,24 @@ Status Model::jerk(const VecQ& q, const VecQ& dq, const VecU& u, VecQ& ddq, VecQ
 
 Status Model::torque_step(const VecQ& q, const VecQ& dq, const VecU& u_before, const VecU& u_after,
                           TorqueStep& r) const noexcept {
-  const LinkTrig t = trig(q);
-  Ldlt<kDof> f;
-  const Status s = forward_dynamics_at(t, dq, u_after, r.ddq, f);
-  if (s != Status::kOk) return s;
+  return torque_step_at(terms(q, dq, ModelTerms::kTorqueStep), dq, u_before, u_after, r);
+}
+
+Status Model::torque_step_at(const ModelTerms& m, const VecQ& dq, const VecU& u_before, const VecU& u_after,
+                             TorqueStep& r) const noexcept {
+  if (!m.mass_factored) return Status::kNotPositiveDefinite;
+  const LinkTrig& t = m.trig;
+  const Ldlt<kDof>& f = m.mass_factor;
+  VecQ rhs = -m.bias;  // as acceleration_at
+  rhs.head<kActuated>() += u_after;
+  r.ddq = ldlt_solve(f, rhs);
+  if (!r.ddq.allFinite()) return Status::kNotFinite;
   r.stance_force = stance_force_at(t, dq, r.ddq);
   // Jumps of ddq and of the jerk: only the terms linear in ddq change with u.
   VecQ b = VecQ::Zero();
   b.head<kActuated>() = u_after - u_before;
   const VecQ d_ddq = ldlt_solve(f, b);
-  const MatQ Sd = sine_weights(t);
+  const MatQ& Sd = m.Sd;
   const VecQ d_dddq = -ldlt_solve(f, rate_terms_linear_in_ddq(Sd, angles(dq), angles(d_ddq)));
   // Jump of d/dt dddq, exact: both motions leave (q, dq) with the same dq (snap_jump_terms).
   const VecQ ddq_before = r.ddq - d_ddq;
