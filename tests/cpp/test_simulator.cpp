@@ -341,6 +341,40 @@ double first_step_difference(const Trajectory& x, const Trajectory& y) {
 // the history is the more accurate of the two at every tolerance, stays within 100 tol at the
 // impacts, and takes about one CVODE step per interval instead of six to nine. At 1e-12 the
 // offset grows large enough to be dropped now and then (a restart), and is still more accurate.
+// A controller that hides its law's terms_needed(): the simulator then evaluates the law's terms
+// and the plant's separately.
+class Unshared final : public Controller {
+ public:
+  explicit Unshared(std::unique_ptr<Controller> law) : Controller(law->gait()), law_(std::move(law)) {}
+  const Model& model() const noexcept override { return law_->model(); }
+  Status compute(const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept override {
+    return law_->compute(q, dq, out);
+  }
+  const char* name() const noexcept override { return law_->name(); }
+
+ private:
+  std::unique_ptr<Controller> law_;
+};
+
+TEST(Simulator, OneEvaluationOfTheTermsPerSampleChangesNoBit) {
+  // The law and the torque-step absorption share one ModelTerms per sample when the controller's
+  // model is the plant's: the walk must be that of separate evaluations, bit for bit, every law.
+  SimulationOptions opt;
+  opt.steps = 2;
+  for (const char* law : {"ida-pbc", "pbc", "io-lin", "pd"}) {
+    ASSERT_NE(make_controller(law, model(), gait())->terms_needed(), 0u) << law;
+    const SimRun shared = simulate(make_controller(law, model(), gait()), opt);
+    const SimRun separate = simulate(std::make_unique<Unshared>(make_controller(law, model(), gait())), opt);
+    ASSERT_EQ(shared.sim->outcome(), Outcome::kCompleted) << law;
+    ASSERT_EQ(shared.tr().q.size(), separate.tr().q.size()) << law;
+    for (size_t i = 0; i < shared.tr().q.size(); ++i) {
+      ASSERT_EQ(shared.tr().q[i], separate.tr().q[i]) << law << " sample " << i;
+      ASSERT_EQ(shared.tr().dq[i], separate.tr().dq[i]) << law << " sample " << i;
+      ASSERT_EQ(shared.tr().u[i], separate.tr().u[i]) << law << " sample " << i;
+    }
+  }
+}
+
 TEST(Simulator, CarryingTheHistoryAcrossInstantsAgreesWithRestarting) {
   SimulationOptions opt;
   opt.steps = 5;
