@@ -22,6 +22,7 @@ void SimulationOptions::validate() const {
   auto bad = [](const char* what) { throw Error(std::string("simulation option ") + what); };
   if (!std::isfinite(control_period) || control_period < 0) bad("control_period must be >= 0 (0: continuous)");
   if (!std::isfinite(output_period) || output_period <= 0) bad("output_period must be positive");
+  if (record_every < 1) bad("record_every must be at least 1");
   if (steps < 1 || steps > kMaxSteps) bad(("steps must be 1 to " + std::to_string(kMaxSteps)).c_str());
   if (!(rtol > 0) || !(atol > 0)) bad("rtol and atol must be positive");
   if (!(max_step_factor > 1)) bad("max_step_factor must be greater than 1");
@@ -173,7 +174,8 @@ void Simulator::reset(const VecQ& q0, const VecQ& dq0) {
 
 size_t Simulator::record_capacity() const noexcept {
   const double horizon = opt_.steps * nominal_period_ * 1.5;
-  return static_cast<size_t>(horizon / (opt_.control_period > 0 ? opt_.control_period : opt_.output_period)) +
+  return static_cast<size_t>(horizon / (opt_.control_period > 0 ? opt_.control_period : opt_.output_period) /
+                             opt_.record_every) +
          4 * static_cast<size_t>(opt_.steps) + 16;
 }
 
@@ -455,7 +457,7 @@ Outcome Simulator::advance_to(double t_target) noexcept {
       t_next_sample_ = static_cast<double>(sample_index_ + 1) * opt_.control_period;
       const VecU u_before = u_applied_;
       if (!sample_control(Instant::kGrid)) break;
-      record();
+      record_sample();
       if (opt_.restart_at_samples || lag_) {
         if (!check_contact()) break;  // now, not at the next call
         need_reset_ = true;
@@ -469,7 +471,7 @@ Outcome Simulator::advance_to(double t_target) noexcept {
         control_ = c;
         u_applied_ = c.u;
       }
-      record();
+      record_sample();
     }
   }
   return outcome_;

@@ -5,6 +5,8 @@
 #include <pybind11/stl.h>
 
 #include <atomic>
+#include <type_traits>
+#include <vector>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -180,6 +182,22 @@ py::array_t<double> rows(const std::vector<Vec>& v) {
   for (py::ssize_t i = 0; i < n; ++i)
     for (py::ssize_t k = 0; k < m; ++k) r(i, k) = v[i][k];
   return out;
+}
+
+// A vector moved into the array's owner: numpy reads the samples where the simulator wrote them.
+template <class T>
+py::array owned(std::vector<T>&& v) {
+  auto* kept = new std::vector<T>(std::move(v));
+  py::capsule owner(kept, [](void* p) { delete static_cast<std::vector<T>*>(p); });
+  const py::ssize_t n = static_cast<py::ssize_t>(kept->size());
+  if constexpr (std::is_arithmetic_v<T>) {
+    return py::array_t<T>({n}, {static_cast<py::ssize_t>(sizeof(T))}, kept->data(), owner);
+  } else {
+    static_assert(sizeof(T) == sizeof(double) * T::RowsAtCompileTime, "rows of T must be contiguous");
+    const py::ssize_t m = T::RowsAtCompileTime;
+    return py::array_t<double>({n, m}, {static_cast<py::ssize_t>(sizeof(T)), static_cast<py::ssize_t>(sizeof(double))},
+                               kept->data()->data(), owner);
+  }
 }
 
 }  // namespace
@@ -369,6 +387,8 @@ void bind_control(py::module_& m) {
                      "friction beyond mu at the stance foot or impact ends the run")
       .def_readwrite("friction", &SimulationOptions::friction, "friction coefficient mu")
       .def_readwrite("record", &SimulationOptions::record, "keep the trajectory samples")
+      .def_readwrite("record_every", &SimulationOptions::record_every,
+                     "keep every k-th sample (the start, the impacts and a fall always)")
       .def_readwrite("restart_at_samples", &SimulationOptions::restart_at_samples,
                      "True: restart CVODE at every control instant; False (default): keep its history "
                      "and absorb the torque jump in a state offset (docs/simulation.md).")
@@ -440,7 +460,21 @@ void bind_control(py::module_& m) {
              d["lyapunov"] = py::array_t<double>(static_cast<py::ssize_t>(tr.lyapunov.size()), tr.lyapunov.data());
              d["hip_x"] = py::array_t<double>(static_cast<py::ssize_t>(tr.hip_x.size()), tr.hip_x.data());
              return d;
-           }, "The recorded samples as numpy arrays: t, q, dq, u, step, lyapunov, hip_x.");
+           }, "The recorded samples as numpy arrays: t, q, dq, u, step, lyapunov, hip_x (copies).")
+      .def("take_trajectory", [](GuardedSimulator& s) {
+             const Busy busy(s);
+             Trajectory tr = s.take_trajectory();
+             py::dict d;
+             d["t"] = owned(std::move(tr.t));
+             d["q"] = owned(std::move(tr.q));
+             d["dq"] = owned(std::move(tr.dq));
+             d["u"] = owned(std::move(tr.u));
+             d["step"] = owned(std::move(tr.step));
+             d["lyapunov"] = owned(std::move(tr.lyapunov));
+             d["hip_x"] = owned(std::move(tr.hip_x));
+             return d;
+           }, "The samples recorded so far as numpy arrays that own the simulator's buffers (no copy); "
+              "the simulator's record starts again empty.");
 }
 
 }  // namespace bipedpbc::bindings

@@ -136,7 +136,7 @@ def cmd_simulate(args) -> int:
     print(f"simulating {args.controller}, {args.steps} steps on the {args.simulator} plant ...", flush=True)
     result = simulate(controller, *x0, plant=plant, steps=args.steps, control_period=args.control_period,
                       unilateral_contact=not args.no_contact_check, simulator=args.simulator,
-                      **hardware_conditions(args))
+                      record_every=args.record_every, **hardware_conditions(args))
     out = result.save(args.out)
     if not args.no_figures:
         case_study_figures(result, controller, plant, out)
@@ -256,6 +256,8 @@ def build_parser() -> argparse.ArgumentParser:
                             f"others (default {DEFAULT_RATE:g})")
     for name, meaning in (("R1", "IDA-PBC"), ("R2", "IDA-PBC"), ("Kp", "pbc, io-lin, pd"), ("Kd", "pbc, io-lin, pd")):
         gains.add_argument(f"--{name}", type=POSITIVE, default=None, metavar="K", help=f"{name} = K I ({meaning})")
+    p.add_argument("--record-every", type=_number("sample stride", 1, 10**6, integer=True), default=1, metavar="K",
+                   help="keep every K-th control instant in trajectory.npz (the impacts always; default 1)")
     p.add_argument("--no-contact-check", action="store_true",
                    help="a stance foot that would pull on the ground is not a fall (the paper's setting)")
     p.add_argument("--q-offset", type=float, nargs=4, default=list(CASE_STUDY_Q_OFFSET), metavar="RAD",

@@ -352,7 +352,8 @@ def simulate_mujoco(controller: Controller, q0, dq0, plant: Model, *, steps: int
             if d.time >= next_k * control_period - 0.5 * contact.timestep:
                 mujoco.mj_forward(m, d)  # the sensors at this instant
                 control("grid")
-                sample()
+                if next_k % options.record_every == 0:  # as the rigid simulator's record_every
+                    sample()
                 next_k += 1
     except KeyboardInterrupt:  # stop between two MuJoCo steps; what is recorded is whole
         status, reason = "interrupted", f"interrupted (Ctrl-C) at t = {d.time:.4f} s in step {len(step_records)}"

@@ -113,7 +113,8 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
              encoder_resolution: float = _SENSE.encoder_resolution, noise_std: float = _SENSE.noise_std,
              noise_seed: int = _SENSE.noise_seed, delay_samples: int = _SENSE.delay_samples,
              velocity: str = _SENSE.velocity, velocity_cutoff: float = _SENSE.velocity_cutoff,
-             simulator: str = "rigid", contact=None) -> SimulationResult:
+             simulator: str = "rigid", contact=None, record_every: int = _DEFAULTS.record_every,
+             stream=None) -> SimulationResult:
     """Simulates the closed loop for `steps` steps. The plant defaults to the gait's own robot
     (nominal); the controller keeps its own model. (q0, dq0) default to the off-orbit initial
     condition of the case studies. control_period = 0 means continuous control. With
@@ -133,13 +134,19 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
     impacts (docs/mujoco.md; `contact` a bipedpbc.mujoco_plant.MujocoContact, default the
     measured closest to the rigid model).
 
+    record_every=k keeps every k-th sample (the start, the impacts and a fall always). stream=DIR
+    writes the samples to DIR/<t, q, dq, u, step, lyapunov, hip_x>.npy as the run goes, a second of
+    simulated time at a time, and the result's arrays are those files memory-mapped: a run of any
+    length in little memory. Otherwise the arrays are the simulator's own buffers (no copy).
+
     Ctrl-C stops the run within one control instant and raises Interrupted, whose .result holds
     the trajectory and steps up to there."""
     if simulator not in SIMULATORS:
         raise ValueError(f"simulator must be one of {', '.join(SIMULATORS)}, got {simulator!r}")
     if not isinstance(controller, Controller):
         raise TypeError(f"simulate: controller must be a bp.Controller, got {type(controller).__name__}")
-    for name, value in (("steps", steps), ("delay_samples", delay_samples), ("noise_seed", noise_seed)):
+    for name, value in (("steps", steps), ("delay_samples", delay_samples), ("noise_seed", noise_seed),
+                        ("record_every", record_every)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
             raise TypeError(f"simulate: {name} must be an integer, got {value!r}")
     for name, value in (("control_period", control_period), ("rtol", rtol), ("atol", atol), ("friction", friction),
@@ -151,7 +158,7 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
     gait = controller.gait
     plant = plant or Model(gait.parameters)
     if q0 is None or dq0 is None:
-        q_init, dq_init = off_orbit_state(plant, gait)
+        q_init, dq_init = _default_start(plant, gait)
         q0 = q_init if q0 is None else q0
         dq0 = dq_init if dq0 is None else dq0
     opt = SimulationOptions()
@@ -159,6 +166,9 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
     opt.enforce_friction, opt.friction, opt.record = enforce_friction, friction, record
     opt.unilateral_contact = unilateral_contact
     opt.restart_at_samples = restart_at_samples
+    opt.record_every = record_every
+    if stream is not None and (simulator != "rigid" or not record):
+        raise ValueError("simulate: stream= writes the rigid simulator's record: it needs simulator='rigid' and record=True")
     if mu is not None:
         opt.enforce_friction, opt.friction = True, mu
     act, sense = opt.actuators, opt.sensing
@@ -171,6 +181,7 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
                 "torque_limit": torque_limit, "rate_limit": rate_limit, "motor_time_constant": motor_time_constant,
                 "encoder_resolution": encoder_resolution, "noise_std": noise_std, "noise_seed": noise_seed,
                 "delay_samples": delay_samples, "velocity": velocity, "velocity_cutoff": velocity_cutoff,
+                "record_every": record_every,
                 "q0": np.asarray(q0, float).tolist(), "dq0": np.asarray(dq0, float).tolist()}
     if simulator == "mujoco":
         opt.validate()
@@ -181,14 +192,24 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
         return _finished(SimulationResult(controller=controller.name, settings=settings, **run))
     sim = Simulator(plant, controller, opt)
     sim.reset(q0, dq0)
+    files = _TrajectoryFiles(stream) if stream is not None else None
     started = time.perf_counter()
     try:
-        sim.run()
+        if files is None:
+            sim.run()
+        else:
+            while sim.outcome.name == "running":
+                sim.advance_to(sim.time + 1.0)
+                files.append(sim.take_trajectory())
         status, reason = sim.outcome.name, sim.reason
     except KeyboardInterrupt:  # the Simulator stopped between two samples; its state is whole
         status, reason = "interrupted", f"interrupted (Ctrl-C) at t = {sim.time:.4f} s in step {sim.steps_completed}"
     wall = time.perf_counter() - started
-    tr = sim.trajectory()
+    if files is None:
+        tr = sim.take_trajectory()
+    else:
+        files.append(sim.take_trajectory())
+        tr = files.close()
     records = [{
         "index": s.index, "t_start": s.t_start, "t_impact": s.t_impact, "period": s.period, "length": s.length,
         "lyapunov_at_impact": s.lyapunov_after, "lyapunov_before_impact": s.lyapunov_before,
@@ -203,6 +224,57 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
         peak_torque=sim.stats.peak_torque, peak_friction_ratio=sim.stats.peak_friction_ratio,
         saturated_fraction=sim.stats.saturated_fraction,
         settings=settings))
+
+
+_STARTS: Dict[tuple, tuple] = {}
+
+
+def _default_start(plant: Model, gait: Gait) -> tuple:
+    """off_orbit_state(plant, gait), kept per robot and gait: finding the orbit costs about a tenth
+    of a 20-step walk, and a sweep starts every run there."""
+    key = (plant.parameters.to_json(), gait.to_json())
+    if key not in _STARTS:
+        if len(_STARTS) >= 16:
+            _STARTS.clear()
+        _STARTS[key] = off_orbit_state(plant, gait)
+    q, dq = _STARTS[key]
+    return q.copy(), dq.copy()
+
+
+class _TrajectoryFiles:
+    """A run's samples appended to DIR/<key>.npy as they come: raw rows first (DIR/.<key>.part),
+    each turned into a .npy file (header, then the rows) at close(), which returns them
+    memory-mapped."""
+    KEYS = ("t", "q", "dq", "u", "step", "lyapunov", "hip_x")
+
+    def __init__(self, out_dir):
+        self.dir = Path(out_dir)
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self.parts = {k: open(self.dir / f".{k}.part", "wb") for k in self.KEYS}
+        self.rows = 0
+        self.layout: Dict[str, tuple] = {}
+
+    def append(self, chunk: dict) -> None:
+        for k in self.KEYS:
+            a = np.ascontiguousarray(chunk[k])
+            self.layout.setdefault(k, (a.dtype, a.shape[1:]))
+            self.parts[k].write(a.tobytes())
+        self.rows += len(chunk["t"])
+
+    def close(self) -> dict:
+        out = {}
+        for k in self.KEYS:
+            self.parts[k].close()
+            dtype, tail = self.layout[k]  # append() ran at least once: simulate() appends the last piece
+            part, path = self.dir / f".{k}.part", self.dir / f"{k}.npy"
+            with open(path, "wb") as f, open(part, "rb") as raw:
+                np.lib.format.write_array_header_1_0(f, {"descr": np.lib.format.dtype_to_descr(np.dtype(dtype)),
+                                                          "fortran_order": False, "shape": (self.rows, *tail)})
+                while block := raw.read(1 << 20):
+                    f.write(block)
+            part.unlink()
+            out[k] = np.load(path, mmap_mode="r") if self.rows else np.load(path)  # no map of 0 bytes
+        return out
 
 
 def _finished(result: SimulationResult) -> SimulationResult:

@@ -66,6 +66,20 @@ def judge(steps: List[dict], requested: int, gait: Gait) -> Dict[str, object]:
             "lyapunov_settled": bool(settled)}
 
 
+_GAITS: Dict[tuple, tuple] = {}
+
+
+def _gait_and_plant(gait_json: Optional[str], plant_json: Optional[str]) -> tuple:
+    """The sweep's gait and plant, parsed once per process (every case of a sweep has the same)."""
+    key = (gait_json, plant_json)
+    if key not in _GAITS:
+        if len(_GAITS) >= 8:
+            _GAITS.clear()
+        gait = Gait.from_json(gait_json) if gait_json else Gait.default()
+        _GAITS[key] = (gait, plant_model(gait, plant_json))
+    return _GAITS[key]
+
+
 def run_case(controller: Union[str, Callable[[Model, Gait], Controller]], fraction: float, seed: int,
              gain: Optional[float] = None,
              distribution: str = "signs", steps: int = 20,
@@ -87,14 +101,13 @@ def run_case(controller: Union[str, Callable[[Model, Gait], Controller]], fracti
     controller) returned, (row, None, None) for an invalid model."""
     if start not in STARTS:
         raise ValueError(f"run_case: start must be one of {', '.join(STARTS)}, got {start!r}")
-    from .simulation import controller_gains, make_controller, off_orbit_state, orbit_state, simulate
+    from .simulation import _default_start, controller_gains, make_controller, orbit_state, simulate
 
     if gain is not None and gains:
         raise ValueError("run_case: give gain or gains, not both")
     if callable(controller) and (gain is not None or gains):
         raise ValueError("run_case: a controller factory takes no gain or gains")
-    gait = Gait.from_json(gait_json) if gait_json else Gait.default()
-    plant = plant_model(gait, plant_json)
+    gait, plant = _gait_and_plant(gait_json, plant_json)
     row: Dict[str, object] = {"controller": controller if isinstance(controller, str) else "", "fraction": fraction,
                               "seed": seed, "start": start, "conditions": condition_label(conditions),
                               "gain": gain if gain is not None else "", "distribution": distribution,
@@ -113,7 +126,7 @@ def run_case(controller: Union[str, Callable[[Model, Gait], Controller]], fracti
     else:
         gains = controller_gains(controller, gait, float(gain)) if gain is not None else dict(gains or {})
         c = make_controller(controller, model, gait, **gains)
-    x0 = orbit_state(plant, gait) if start == "orbit" else off_orbit_state(plant, gait)
+    x0 = orbit_state(plant, gait) if start == "orbit" else _default_start(plant, gait)
     result = simulate(c, *x0, plant=plant, steps=steps, control_period=control_period,
                       unilateral_contact=unilateral_contact, record=return_result, **(conditions or {}))
     row.update(status=result.status, reason=result.reason, steps=len(result.steps),
@@ -167,28 +180,44 @@ def cluster(scheduler: Optional[str] = None, workers: Optional[int] = None):
         yield client
 
 
-def sweep(spec: SweepSpec, scheduler: Optional[str] = None, workers: Optional[int] = None,
-          progress: bool = True, client=None) -> List[dict]:
-    """Runs every case of `spec` on Dask and returns the rows in the order of spec.cases(): on
-    `client` if given (it stays open), else on a cluster(scheduler, workers) opened for the call."""
-    from distributed import as_completed
+# Below this many runs a sweep runs in this process: a local cluster costs about 3 s of start-up
+# (measured in bench/RESULTS.md), more than two workers save on fewer runs.
+SERIAL_BELOW = 200
 
+
+def sweep(spec: SweepSpec, scheduler: Optional[str] = None, workers: Optional[int] = None,
+          progress: bool = True, client=None, serial_below: int = SERIAL_BELOW) -> List[dict]:
+    """Runs every case of `spec` and returns the rows in the order of spec.cases(): on `client`
+    if given (it stays open), on a cluster(scheduler, workers) opened for the call, or, with no
+    client or scheduler and fewer than `serial_below` cases, here in this process (the same rows)."""
     cases = spec.cases()
-    with (nullcontext(client) if client is not None else cluster(scheduler, workers)) as client:
-        futures = [client.submit(run_case, **c, pure=False) for c in cases]
-        index = {f.key: i for i, f in enumerate(futures)}
-        rows: List[Optional[dict]] = [None] * len(cases)
-        bar = None
-        if progress:
-            from tqdm import tqdm
-            bar = tqdm(total=len(cases), desc="sweep", unit="run", file=sys.stderr)
-        for fut in as_completed(futures):
-            rows[index[fut.key]] = fut.result()
-            if bar:
-                bar.update(1)
-        if bar:
-            bar.close()
+    rows: List[Optional[dict]] = [None] * len(cases)
+    with _progress(len(cases), progress) as done:
+        if client is None and scheduler is None and len(cases) < serial_below:
+            for i, c in enumerate(cases):
+                rows[i] = run_case(**c)
+                done()
+            return rows  # type: ignore[return-value]
+        from distributed import as_completed
+
+        with (nullcontext(client) if client is not None else cluster(scheduler, workers)) as client:
+            futures = [client.submit(run_case, **c, pure=False) for c in cases]
+            index = {f.key: i for i, f in enumerate(futures)}
+            for fut in as_completed(futures):
+                rows[index[fut.key]] = fut.result()
+                done()
     return rows  # type: ignore[return-value]
+
+
+@contextmanager
+def _progress(total: int, shown: bool):
+    """A tqdm bar on stderr (or nothing); yields the function that counts one run done."""
+    if not shown:
+        yield lambda: None
+        return
+    from tqdm import tqdm
+    with tqdm(total=total, desc="sweep", unit="run", file=sys.stderr) as bar:
+        yield lambda: bar.update(1)
 
 
 COLUMNS = ["controller", "gain", "fraction", "seed", "distribution", "unilateral_contact", "status", "steps", "success", "period_error",

@@ -369,6 +369,58 @@ def test_simulate_returns_what_the_simulator_recorded(model, gait, start):
     assert len(bare.t) == 0 and bare.steps == r.steps
 
 
+def test_simulate_hands_over_the_simulators_buffers_without_a_copy(model, gait, start):
+    """The arrays own no data: they view the C++ record, moved out of the simulator
+    (take_trajectory leaves it empty); trajectory() still gives copies."""
+    r = bp.simulate(bp.make_controller("ida-pbc", model, gait), *start, steps=1)
+    for k in ("t", "q", "dq", "u", "step", "lyapunov", "hip_x"):
+        a = getattr(r, k)
+        assert not a.flags.owndata and a.base is not None and a.flags.c_contiguous, k
+    sim, tr = run_sim(model, bp.make_controller("ida-pbc", model, gait), *start, steps=1)
+    np.testing.assert_array_equal(r.q, tr["q"])
+    taken = sim.take_trajectory()
+    np.testing.assert_array_equal(taken["q"], tr["q"])
+    assert len(sim.take_trajectory()["t"]) == 0 and len(sim.trajectory()["t"]) == 0
+
+
+def test_record_every_keeps_every_kth_instant_and_all_impacts(model, gait, start):
+    c = bp.make_controller("ida-pbc", model, gait)
+    full = bp.simulate(c, *start, steps=3)
+    for k in (1, 7, 50):
+        r = bp.simulate(c, *start, steps=3, record_every=k)
+        assert r.steps == full.steps  # the walk is the same: only the record thins out
+        rows = impact_rows({"step": full.step})
+        regular = np.ones(len(full.t), bool)
+        regular[rows] = regular[rows + 1] = False
+        index = np.round(full.t / 1e-3).astype(int)
+        keep = ~regular | (index % k == 0)
+        np.testing.assert_array_equal(r.t, full.t[keep])
+        np.testing.assert_array_equal(r.q, full.q[keep])
+        np.testing.assert_array_equal(r.u, full.u[keep])
+    for bad in (0, -2):
+        with pytest.raises(bp.Error, match="record_every"):
+            bp.simulate(c, *start, steps=1, record_every=bad)
+    with pytest.raises(TypeError, match="record_every must be an integer"):
+        bp.simulate(c, *start, steps=1, record_every=2.0)
+
+
+def test_stream_writes_the_record_to_npy_files_as_the_run_goes(model, gait, start, tmp_path):
+    c = bp.make_controller("ida-pbc", model, gait)
+    full = bp.simulate(c, *start, steps=3)
+    r = bp.simulate(c, *start, steps=3, stream=tmp_path / "run")
+    names = sorted(p.name for p in (tmp_path / "run").iterdir())
+    assert names == sorted(f"{k}.npy" for k in ("t", "q", "dq", "u", "step", "lyapunov", "hip_x"))
+    for k in ("t", "q", "dq", "u", "step", "lyapunov", "hip_x"):
+        assert isinstance(getattr(r, k), np.memmap), k
+        np.testing.assert_array_equal(getattr(r, k), getattr(full, k), err_msg=k)
+        np.testing.assert_array_equal(np.load(tmp_path / "run" / f"{k}.npy"), getattr(full, k), err_msg=k)
+    assert r.steps == full.steps
+    thin = bp.simulate(c, *start, steps=3, stream=tmp_path / "thin", record_every=10)
+    np.testing.assert_array_equal(thin.q, bp.simulate(c, *start, steps=3, record_every=10).q)
+    with pytest.raises(ValueError, match="record=True"):
+        bp.simulate(c, *start, steps=1, stream=tmp_path / "none", record=False)
+
+
 def test_energy_balance_over_each_hold_interval(hold_run, ref):
     """With u held on [t_k, t_k+1): E(t_k+1) - E(t_k) = u_k . (q_a(t_k+1) - q_a(t_k)) (power u . dq_a),
     to integration tolerance; E from the reference model. Intervals across an impact excluded."""

@@ -36,6 +36,7 @@ struct SimulationOptions {
   bool enforce_friction = false; ///< friction beyond mu at the stance foot or impact ends the run
   double friction = 0.6;         ///< mu
   bool record = true;            ///< keep the trajectory samples
+  int record_every = 1;          ///< keep every k-th sample (the start, the impacts and a fall always)
   /// How CVODE crosses a control instant of the hold. false (default): it keeps its history and
   /// integrates the state minus an offset that absorbs the torque jump to third order (about one
   /// step per 1 ms interval, see docs/simulation.md); true: CVodeReInit at every instant
@@ -122,6 +123,12 @@ class Simulator {
   int steps_completed() const noexcept { return static_cast<int>(steps_.size()); }
   const std::vector<StepRecord>& steps() const noexcept { return steps_; }
   const Trajectory& trajectory() const noexcept { return traj_; }
+  /// The samples recorded so far, moved out (no copy); the record starts again empty.
+  Trajectory take_trajectory() noexcept {
+    Trajectory out = std::move(traj_);
+    traj_ = Trajectory{};
+    return out;
+  }
   const Controller& controller() const noexcept { return controller_; }
   /// The controller's output at the last control instant (its command and diagnostics, at the
   /// state its sensors showed it).
@@ -141,6 +148,9 @@ class Simulator {
   size_t record_capacity() const noexcept;  // samples a walk of opt_.steps records, with margin
   static constexpr double kRecordBytesPerSample = sizeof(double) * (1 + 2 * kDof + kActuated + 2) + sizeof(int);
   void record() noexcept { record(control_.lyapunov); }
+  void record_sample() noexcept {  // a control instant or output point: every record_every-th
+    if (sample_index_ % opt_.record_every == 0) record();
+  }
   void record(double lyapunov) noexcept;  // a sample with this Lyapunov value
   void end(Outcome o, std::string reason) noexcept;
   bool plant_rate(const VecX& x, const VecU& u, VecX& dx) noexcept;  // dx = f(x, u + disturbance)
