@@ -39,7 +39,7 @@ def main() -> None:
     for n in args.runs:
         serial, t_serial, cpu_serial = timed(lambda: st.sweep(spec(n), progress=False, serial_below=n + 1))
         dask, t_dask, _ = timed(lambda: st.sweep(spec(n), workers=2, progress=False, serial_below=0))
-        same = serial == dask
+        same = [repr(r) for r in serial] == [repr(r) for r in dask]  # repr: NaN equals NaN
         print(f"{n:5d} runs: serial {t_serial:6.2f} s ({1e3 * cpu_serial / n:.1f} ms CPU per walk), "
               f"2 workers {t_dask:6.2f} s (start-up included); same rows: {same}")
         results.append({"runs": n, "serial_s": t_serial, "dask_2_workers_s": t_dask, "serial_cpu_ms_per_walk":

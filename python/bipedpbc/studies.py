@@ -180,9 +180,9 @@ def cluster(scheduler: Optional[str] = None, workers: Optional[int] = None):
         yield client
 
 
-# Below this many runs a sweep runs in this process: a local cluster costs about 3 s of start-up
-# (measured in bench/RESULTS.md), more than two workers save on fewer runs.
-SERIAL_BELOW = 200
+# Below this many runs a sweep runs in this process: a local cluster costs about 2 s to start,
+# more than two workers save on fewer walks (bench/bench_sweep.py; bench/RESULTS.md).
+SERIAL_BELOW = 150
 
 
 def sweep(spec: SweepSpec, scheduler: Optional[str] = None, workers: Optional[int] = None,
@@ -200,13 +200,22 @@ def sweep(spec: SweepSpec, scheduler: Optional[str] = None, workers: Optional[in
             return rows  # type: ignore[return-value]
         from distributed import as_completed
 
+        # Cases go to the workers in chunks (up to 20): one task per walk costs Dask about a fifth
+        # of the walk (bench/RESULTS.md).
+        size = max(1, min(20, len(cases) // 16))
         with (nullcontext(client) if client is not None else cluster(scheduler, workers)) as client:
-            futures = [client.submit(run_case, **c, pure=False) for c in cases]
-            index = {f.key: i for i, f in enumerate(futures)}
+            futures = [client.submit(_run_cases, cases[i:i + size], pure=False) for i in range(0, len(cases), size)]
+            first = {f.key: i * size for i, f in enumerate(futures)}
             for fut in as_completed(futures):
-                rows[index[fut.key]] = fut.result()
-                done()
+                chunk = fut.result()
+                rows[first[fut.key]:first[fut.key] + len(chunk)] = chunk
+                for _ in chunk:
+                    done()
     return rows  # type: ignore[return-value]
+
+
+def _run_cases(cases: List[dict]) -> List[dict]:
+    return [run_case(**c) for c in cases]
 
 
 @contextmanager
