@@ -92,22 +92,24 @@ Status IdaPbc::compute_at(const ModelTerms& m, const VecQ& q, const VecQ& dq, Co
   const VecU TinvR1q = Taa_inv * R1q;
   out.w2 = TinvR1q + p_tilde;
 
-  // d/dt T_aa^{-1} = -T_aa^{-1} dT_aa/dt T_aa^{-1}.
+  // d/dt T_aa^{-1} = -T_aa^{-1} dT_aa/dt T_aa^{-1} enters only as applied to dq_d - R1 q~, and
+  // T_aa^{-1} dq_d = p_d, T_aa^{-1} R1 q~ are at hand: two matrix-vector products, no matrix.
   const MatU dTaa = f.dT_dt.topLeftCorner<na, na>();
-  const MatU dTaa_inv = -Taa_inv * dTaa * Taa_inv;
+  const VecU dTinv_dqd_R1q = -Taa_inv * (dTaa * (pd - TinvR1q));
 
   // ddtheta = ddtheta0 + g' u, from ddq = M^{-1}(B u - N) with M^{-1} = T T' and N = C dq + G.
   const VecQ Minv_grad = f.T * (f.T.transpose() * m.theta_grad);
   const double ddtheta0 = m.theta_curvature - Minv_grad.dot(m.bias);
   const VecU g = Minv_grad.head<na>();
-  // dp_d = d/dt(T_aa^{-1}) dq_d + T_aa^{-1} (h_d'' dtheta^2 + h_d' ddtheta).
+  // dp_d = d/dt(T_aa^{-1}) dq_d + T_aa^{-1} (h_d'' dtheta^2 + h_d' ddtheta); here without its first
+  // term (in dTinv_dqd_R1q).
   const VecU c = Taa_inv * dhd;  // coefficient of ddtheta in dp_d
-  const VecU dpd0 = dTaa_inv * dqd + Taa_inv * (ddhd * (m.dtheta * m.dtheta)) + c * ddtheta0;
+  const VecU dpd0 = Taa_inv * (ddhd * (m.dtheta * m.dtheta)) + c * ddtheta0;
 
   // (18): v_c = T_au dV/dq_u - S_au p_u.
   out.v_c = part.T_au * f.grad_V[iu] - part.S_au * p[iu];
   // (21), without its ddtheta part (in c g' u):
-  const VecU vt0 = -dTaa_inv * R1q + dpd0 - part.S_aa * pd - Taa.transpose() * (q_tilde - f.grad_V.head<na>()) +
+  const VecU vt0 = dTinv_dqd_R1q + dpd0 - part.S_aa * pd - Taa.transpose() * (q_tilde - f.grad_V.head<na>()) +
                    (part.S_aa - R2_) * TinvR1q - Taa_inv * (R1_ * (Taa * p_tilde)) - R2_ * p_tilde;
   // T_aa' u = v_c + vt0 + c (g' u)
   const Status s = solve_rank_one(Taa_inv.transpose(), c, g, out.v_c + vt0, out.u);
