@@ -195,8 +195,9 @@ py::array owned(std::vector<T>&& v) {
   } else {
     static_assert(sizeof(T) == sizeof(double) * T::RowsAtCompileTime, "rows of T must be contiguous");
     const py::ssize_t m = T::RowsAtCompileTime;
+    const double* first = kept->empty() ? nullptr : kept->front().data();  // no element to point into
     return py::array_t<double>({n, m}, {static_cast<py::ssize_t>(sizeof(T)), static_cast<py::ssize_t>(sizeof(double))},
-                               kept->data()->data(), owner);
+                               first, owner);
   }
 }
 
