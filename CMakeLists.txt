@@ -91,6 +91,7 @@ add_library(bipedpbc STATIC
   cpp/src/robot.cpp
   cpp/src/robot_model.cpp
   cpp/src/robot_laws.cpp
+  cpp/src/robot_simulator.cpp
 )
 add_library(bipedpbc::bipedpbc ALIAS bipedpbc)
 target_include_directories(bipedpbc PUBLIC

@@ -112,8 +112,8 @@ OdeSolver::OdeSolver(int n, OdeRhs rhs, void* user, const OdeOptions& options, i
     : n_(n), n_roots_(n_roots), rhs_(rhs), roots_(roots), user_(user) {
   if (n <= 0) throw Error("OdeSolver: the state size must be positive");
   if (rhs == nullptr) throw Error("OdeSolver: no right-hand side");
-  if (n_roots < 0 || n_roots > 8 || (n_roots > 0 && roots == nullptr))
-    throw Error("OdeSolver: between 0 and 8 root functions, with a root callback if any");
+  if (n_roots < 0 || n_roots > kMaxRoots || (n_roots > 0 && roots == nullptr))
+    throw Error("OdeSolver: between 0 and " + std::to_string(kMaxRoots) + " root functions, with a root callback if any");
   if (!(options.rtol > 0) || !(options.atol > 0))
     throw Error("OdeSolver: tolerances must be positive");
   SUNContext ctx = nullptr;
@@ -196,8 +196,8 @@ Status OdeSolver::set_error_weights(OdeWeights weights) noexcept {
 }
 
 Status OdeSolver::set_root_direction(const int* directions) noexcept {
-  int dir[8];
-  for (int i = 0; i < n_roots_ && i < 8; ++i) dir[i] = directions[i];
+  int dir[kMaxRoots];
+  for (int i = 0; i < n_roots_; ++i) dir[i] = directions[i];
   return CVodeSetRootDirection(mem_, dir) == CV_SUCCESS ? Status::kOk : Status::kSolverFailure;
 }
 
@@ -212,9 +212,9 @@ Status OdeSolver::advance(double t_out, double* x, double t_stop, Result& r) noe
   if (r.flag < 0) return Status::kSolverFailure;
   if (r.flag == CV_ROOT_RETURN) {
     r.root = true;
-    int info[8] = {0};
-    if (n_roots_ <= 8) CVodeGetRootInfo(mem_, info);
-    for (int i = 0; i < 8; ++i) r.roots_found[i] = info[i];
+    int info[kMaxRoots] = {0};
+    CVodeGetRootInfo(mem_, info);
+    for (int i = 0; i < kMaxRoots; ++i) r.roots_found[i] = info[i];
   }
   return Status::kOk;
 }

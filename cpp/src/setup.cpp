@@ -6,19 +6,7 @@ namespace bipedpbc {
 
 MatU mid_step_reduced_inertia(const Gait& gait) {
   gait.validate();
-  const Model model(gait.parameters);
-  const VecQ q = manifold_point(model, gait, 0.5 * (gait.theta_plus + gait.theta_minus)).q;
-  const MatQ M = model.mass_matrix(q);
-  constexpr int u = kUnactuated;
-  // Element by element, in the operation order of the Python reference (tests/python), so both
-  // give the same bits.
-  MatU reduced;
-  for (int i = 0; i < kActuated; ++i)
-    for (int j = 0; j < kActuated; ++j) reduced(i, j) = M(i, j) - M(i, u) * M(u, j) / M(u, u);
-  MatU sym;
-  for (int i = 0; i < kActuated; ++i)
-    for (int j = 0; j < kActuated; ++j) sym(i, j) = 0.5 * (reduced(i, j) + reduced(j, i));
-  return sym;
+  return mid_step_reduced_inertia(Model(gait.parameters), gait);
 }
 
 PdGains pbc_gains(const Gait& gait, double omega) {
@@ -124,5 +112,41 @@ State off_orbit_state(const Model& model, const Gait& gait, const VecU& q_offset
   x.dq *= velocity_scale;
   return x;
 }
+
+template <int N>
+RobotGains<N> robot_gains(const std::string& name, const RobotModel<N>& model, const RobotGait<N>& gait, double rate) {
+  controller_spec(name);  // an unknown name: the registry's error
+  check_rate(rate);
+  gait.validate();
+  const MatN<N - 1> I = MatN<N - 1>::Identity();
+  if (name == "ida-pbc") return {rate * I, rate * I};
+  if (name == "io-lin") return {(rate * rate) * I, (2.0 * rate) * I};
+  const MatN<N - 1> mbar = mid_step_reduced_inertia(model, gait);  // pbc and pd
+  return {(rate * rate) * mbar, (2.0 * rate) * mbar};
+}
+
+template <int N>
+RobotState<N> robot_orbit_state(const RobotModel<N>& model, const RobotGait<N>& gait, double theta) {
+  const auto s = RobotZeroDynamics<N>(model, gait).sample_at(theta);
+  return {s.q, s.dq};
+}
+
+template <int N>
+RobotState<N> robot_off_orbit_state(const RobotModel<N>& model, const RobotGait<N>& gait, const VecN<N - 1>& q_offset,
+                                    double velocity_scale) {
+  RobotState<N> x = robot_orbit_state(model, gait, gait.theta_plus);
+  x.q.template head<N - 1>() += q_offset;
+  x.dq *= velocity_scale;
+  return x;
+}
+
+#define BIPEDPBC_ROBOT_SETUP(N)                                                                                  \
+  template RobotGains<N> robot_gains<N>(const std::string&, const RobotModel<N>&, const RobotGait<N>&, double); \
+  template RobotState<N> robot_orbit_state<N>(const RobotModel<N>&, const RobotGait<N>&, double);               \
+  template RobotState<N> robot_off_orbit_state<N>(const RobotModel<N>&, const RobotGait<N>&, const VecN<N - 1>&, double);
+BIPEDPBC_ROBOT_SETUP(3)
+BIPEDPBC_ROBOT_SETUP(5)
+BIPEDPBC_ROBOT_SETUP(7)
+#undef BIPEDPBC_ROBOT_SETUP
 
 }  // namespace bipedpbc

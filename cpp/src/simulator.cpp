@@ -272,20 +272,51 @@ bool Simulator::check_contact() noexcept {
   return contact_admissible(F);
 }
 
+namespace detail {
+
+std::string contact_problem(const Vec2& F, const SimulationOptions& opt, double t) {
+  char buf[160];
+  if (opt.unilateral_contact && F.y() < 0) {
+    std::snprintf(buf, sizeof buf, "stance foot would need to pull on the ground (F_n = %.3g N at t = %.4f s)", F.y(), t);
+    return buf;
+  }
+  if (opt.enforce_friction && std::abs(F.x()) > opt.friction * F.y()) {
+    std::snprintf(buf, sizeof buf, "stance foot would slip (|F_t|/F_n = %.3g > mu at t = %.4f s)", std::abs(F.x()) / F.y(), t);
+    return buf;
+  }
+  return {};
+}
+
+std::string impact_problem(const Vec2& impulse, const Vec2& liftoff, const SimulationOptions& opt, int step) {
+  char buf[200];
+  if (impulse.y() <= 0) {
+    std::snprintf(buf, sizeof buf, "negative normal impulse (%.3g N s) at the impact of step %d", impulse.y(), step);
+    return buf;
+  }
+  if (liftoff.y() <= 0) {
+    std::snprintf(buf, sizeof buf, "the old stance foot would not lift off (vz = %.3g m/s) at the impact of step %d",
+                  liftoff.y(), step);
+    return buf;
+  }
+  if (opt.enforce_friction && std::abs(impulse.x()) > opt.friction * impulse.y()) {
+    std::snprintf(buf, sizeof buf, "impact impulse outside the friction cone (|I_t|/I_n = %.3g) at step %d",
+                  std::abs(impulse.x()) / impulse.y(), step);
+    return buf;
+  }
+  return {};
+}
+
+}  // namespace detail
+
 bool Simulator::contact_admissible(const Vec2& F) noexcept {
   if (F.y() > 0) stats_.peak_friction_ratio = std::max(stats_.peak_friction_ratio, std::abs(F.x()) / F.y());
-  char buf[160];
-  if (opt_.unilateral_contact && F.y() < 0) {
-    std::snprintf(buf, sizeof buf, "stance foot would need to pull on the ground (F_n = %.3g N at t = %.4f s)", F.y(), t_);
-    end(Outcome::kFell, buf);
-    return false;
-  }
-  if (opt_.enforce_friction && std::abs(F.x()) > opt_.friction * F.y()) {
-    std::snprintf(buf, sizeof buf, "stance foot would slip (|F_t|/F_n = %.3g > mu at t = %.4f s)", std::abs(F.x()) / F.y(), t_);
-    end(Outcome::kFell, buf);
+  std::string why = detail::contact_problem(F, opt_, t_);  // empty (no allocation) when admissible
+  if (!why.empty()) {
+    end(Outcome::kFell, std::move(why));
     return false;
   }
   if (t_ - t_step_start_ > opt_.max_step_factor * nominal_period_) {
+    char buf[160];
     std::snprintf(buf, sizeof buf, "step %d lasted longer than %.3g s (%.3g x the gait period)", steps_completed(),
                   opt_.max_step_factor * nominal_period_, opt_.max_step_factor);
     end(Outcome::kFell, buf);
@@ -365,26 +396,13 @@ void Simulator::apply_impact() noexcept {
   const Status s = plant_.impact(q_, dq_, imp);
   rec.impulse = imp.impulse;
   rec.liftoff_velocity = imp.liftoff_velocity;
-  char buf[200];
   if (s != Status::kOk) {
     end(Outcome::kInvalidImpact, "impact map singular");
     return;
   }
-  if (imp.impulse.y() <= 0) {
-    std::snprintf(buf, sizeof buf, "negative normal impulse (%.3g N s) at the impact of step %d", imp.impulse.y(), rec.index);
-    end(Outcome::kInvalidImpact, buf);
-    return;
-  }
-  if (imp.liftoff_velocity.y() <= 0) {
-    std::snprintf(buf, sizeof buf, "the old stance foot would not lift off (vz = %.3g m/s) at the impact of step %d",
-                  imp.liftoff_velocity.y(), rec.index);
-    end(Outcome::kInvalidImpact, buf);
-    return;
-  }
-  if (opt_.enforce_friction && std::abs(imp.impulse.x()) > opt_.friction * imp.impulse.y()) {
-    std::snprintf(buf, sizeof buf, "impact impulse outside the friction cone (|I_t|/I_n = %.3g) at step %d",
-                  std::abs(imp.impulse.x()) / imp.impulse.y(), rec.index);
-    end(Outcome::kInvalidImpact, buf);
+  std::string why = detail::impact_problem(imp.impulse, imp.liftoff_velocity, opt_, rec.index);
+  if (!why.empty()) {
+    end(Outcome::kInvalidImpact, std::move(why));
     return;
   }
   foot_x_ += rec.length;

@@ -25,24 +25,25 @@ double gauss(F&& f, double a, double b) {
 
 }  // namespace
 
-ZeroDynamics::ZeroDynamics(const Model& model, const Gait& gait, int panels) : model_(model), gait_(gait) {
+template <class M, class G>
+BasicZeroDynamics<M, G>::BasicZeroDynamics(const M& model, const G& gait, int panels) : model_(model), gait_(gait) {
   gait_.validate();
   if (panels < 1 || panels > kMaxPanels)
-    throw Error("ZeroDynamics: panels must be 1 to " + std::to_string(kMaxPanels) + ", got " + std::to_string(panels));
+    throw Error("zero dynamics: panels must be 1 to " + std::to_string(kMaxPanels) + ", got " + std::to_string(panels));
   const double a = gait_.theta_plus, b = gait_.theta_minus;
   edges_.resize(panels + 1);
   w_edges_.assign(panels + 1, 0.0);
   for (int i = 0; i <= panels; ++i) edges_[i] = a + (b - a) * i / panels;
   for (int i = 0; i < panels; ++i) w_edges_[i + 1] = w_edges_[i] + integrate_w(edges_[i], edges_[i + 1]);
 
-  HzdAnalysis& r = analysis_;
-  const ManifoldPoint end = manifold_point(model_, gait_, b);
-  ImpactResult unit;  // per unit dtheta-; a singular impact gives NaN, which fails every test below
+  Analysis& r = analysis_;
+  const auto end = manifold_point(model_, gait_, b);
+  typename M::Impact unit;  // per unit dtheta-; a singular impact gives NaN, which fails every test below
   model_.impact(end.q, end.dq, unit);
-  const VecQ grad_plus = model_.theta_gradient(unit.q_plus);
+  const VecN<kDof> grad_plus = model_.theta_gradient(unit.q_plus);
   const double dtheta_plus = grad_plus.dot(unit.dq_plus);
-  const ManifoldPoint start = manifold_point(model_, gait_, a);
-  r.invariance_error = (start.dq.head<kActuated>() - unit.dq_plus.head<kActuated>() / dtheta_plus).cwiseAbs().maxCoeff();
+  const auto start = manifold_point(model_, gait_, a);
+  r.invariance_error = (start.dq.template head<kTorso>() - unit.dq_plus.template head<kTorso>() / dtheta_plus).cwiseAbs().maxCoeff();
   const double delta = inertia(a) * dtheta_plus / inertia(b);
   r.delta2 = delta * delta;
   r.w_minus = w_edges_.back();
@@ -83,32 +84,38 @@ ZeroDynamics::ZeroDynamics(const Model& model, const Gait& gait, int panels) : m
   }
 }
 
-double ZeroDynamics::inertia(double theta) const noexcept {
-  const ManifoldPoint m = manifold_point(model_, gait_, theta);
-  return model_.mass_matrix(m.q).row(kUnactuated).dot(m.dq);
+template <class M, class G>
+double BasicZeroDynamics<M, G>::inertia(double theta) const noexcept {
+  const auto m = manifold_point(model_, gait_, theta);
+  return model_.mass_matrix(m.q).row(kTorso).dot(m.dq);
 }
 
-double ZeroDynamics::integrand_w(double theta) const noexcept {
-  const ManifoldPoint m = manifold_point(model_, gait_, theta);
-  return model_.mass_matrix(m.q).row(kUnactuated).dot(m.dq) * model_.gravity_vector(m.q)[kUnactuated];
+template <class M, class G>
+double BasicZeroDynamics<M, G>::integrand_w(double theta) const noexcept {
+  const auto m = manifold_point(model_, gait_, theta);
+  return model_.mass_matrix(m.q).row(kTorso).dot(m.dq) * model_.gravity_vector(m.q)[kTorso];
 }
 
-double ZeroDynamics::integrate_w(double a, double b) const noexcept {
+template <class M, class G>
+double BasicZeroDynamics<M, G>::integrate_w(double a, double b) const noexcept {
   return gauss([this](double th) { return integrand_w(th); }, a, b);
 }
 
-double ZeroDynamics::integrate_time(double a, double b, double zeta_plus) const noexcept {
+template <class M, class G>
+double BasicZeroDynamics<M, G>::integrate_time(double a, double b, double zeta_plus) const noexcept {
   return gauss([&](double th) { return inertia(th) / std::sqrt(2.0 * zeta(th, zeta_plus)); }, a, b);
 }
 
-double ZeroDynamics::zeta(double theta, double zeta_plus) const noexcept {
+template <class M, class G>
+double BasicZeroDynamics<M, G>::zeta(double theta, double zeta_plus) const noexcept {
   // W at the nearest lower panel edge plus the quadrature over the rest of that panel.
   const auto it = std::upper_bound(edges_.begin(), edges_.end(), theta);
   const size_t i = std::min<size_t>(std::max<long>(it - edges_.begin() - 1, 0), edges_.size() - 2);
   return zeta_plus - (w_edges_[i] + integrate_w(edges_[i], theta));
 }
 
-double ZeroDynamics::poincare_map(double zeta_minus) const noexcept {
+template <class M, class G>
+double BasicZeroDynamics<M, G>::poincare_map(double zeta_minus) const noexcept {
   const double zeta_plus = analysis_.delta2 * zeta_minus;
   // The step completes only if zeta stays positive (theta keeps increasing).
   for (size_t i = 0; i < edges_.size(); ++i)
@@ -116,36 +123,39 @@ double ZeroDynamics::poincare_map(double zeta_minus) const noexcept {
   return zeta_plus - analysis_.w_minus;
 }
 
-double ZeroDynamics::acceleration(double theta, double dtheta) const noexcept {
-  // Row 5 of M ddq + C dq + G = 0 with dq = q' dtheta, ddq = q' ddtheta + q'' dtheta^2.
-  const ManifoldPoint m = manifold_point(model_, gait_, theta);
-  const VecQ M5 = model_.mass_matrix(m.q).row(kUnactuated).transpose();
-  const double kappa = M5.dot(m.ddq) + model_.coriolis_vector(m.q, m.dq)[kUnactuated];
-  return -(dtheta * dtheta * kappa + model_.gravity_vector(m.q)[kUnactuated]) / M5.dot(m.dq);
+template <class M, class G>
+double BasicZeroDynamics<M, G>::acceleration(double theta, double dtheta) const noexcept {
+  // The torso row of M ddq + C dq + G = 0 with dq = q' dtheta, ddq = q' ddtheta + q'' dtheta^2.
+  const auto m = manifold_point(model_, gait_, theta);
+  const VecN<kDof> M5 = model_.mass_matrix(m.q).row(kTorso).transpose();
+  const double kappa = M5.dot(m.ddq) + model_.coriolis_vector(m.q, m.dq)[kTorso];
+  return -(dtheta * dtheta * kappa + model_.gravity_vector(m.q)[kTorso]) / M5.dot(m.dq);
 }
 
-GaitSample ZeroDynamics::sample_at(double theta, double time) const noexcept {
-  GaitSample s;
-  const ManifoldPoint m = manifold_point(model_, gait_, theta);
+template <class M, class G>
+typename BasicZeroDynamics<M, G>::Sample BasicZeroDynamics<M, G>::sample_at(double theta, double time) const noexcept {
+  Sample s;
+  const auto m = manifold_point(model_, gait_, theta);
   s.theta = theta;
   s.time = time;
   s.zeta = zeta(theta, analysis_.zeta_plus);
-  const double I = model_.mass_matrix(m.q).row(kUnactuated).dot(m.dq);
+  const double I = model_.mass_matrix(m.q).row(kTorso).dot(m.dq);
   s.dtheta = std::sqrt(std::max(2.0 * s.zeta, 0.0)) / I;
   s.ddtheta = acceleration(theta, s.dtheta);
   s.q = m.q;
   s.dq = m.dq * s.dtheta;
   s.ddq = m.dq * s.ddtheta + m.ddq * (s.dtheta * s.dtheta);
-  const VecQ tau = model_.mass_matrix(m.q) * s.ddq + model_.coriolis_vector(m.q, s.dq) + model_.gravity_vector(m.q);
-  s.u = tau.head<kActuated>();
+  const VecN<kDof> tau = model_.mass_matrix(m.q) * s.ddq + model_.coriolis_vector(m.q, s.dq) + model_.gravity_vector(m.q);
+  s.u = tau.template head<kTorso>();
   s.stance_force = model_.stance_force(m.q, s.dq, s.ddq);
   s.swing_foot = model_.swing_foot(m.q);
   return s;
 }
 
-std::vector<GaitSample> ZeroDynamics::sample(int n) const {
-  if (n < 2) throw Error("ZeroDynamics::sample: n must be at least 2");
-  std::vector<GaitSample> out;
+template <class M, class G>
+std::vector<typename BasicZeroDynamics<M, G>::Sample> BasicZeroDynamics<M, G>::sample(int n) const {
+  if (n < 2) throw Error("zero dynamics sample: n must be at least 2");
+  std::vector<Sample> out;
   out.reserve(n);
   const double a = gait_.theta_plus, b = gait_.theta_minus;
   double t = 0.0, prev = a;
@@ -157,5 +167,10 @@ std::vector<GaitSample> ZeroDynamics::sample(int n) const {
   }
   return out;
 }
+
+template class BasicZeroDynamics<Model, Gait>;
+template class BasicZeroDynamics<RobotModel<3>, RobotGait<3>>;
+template class BasicZeroDynamics<RobotModel<5>, RobotGait<5>>;
+template class BasicZeroDynamics<RobotModel<7>, RobotGait<7>>;
 
 }  // namespace bipedpbc

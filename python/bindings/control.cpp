@@ -184,22 +184,6 @@ py::array_t<double> rows(const std::vector<Vec>& v) {
   return out;
 }
 
-// A vector moved into the array's owner: numpy reads the samples where the simulator wrote them.
-template <class T>
-py::array owned(std::vector<T>&& v) {
-  auto* kept = new std::vector<T>(std::move(v));
-  py::capsule owner(kept, [](void* p) { delete static_cast<std::vector<T>*>(p); });
-  const py::ssize_t n = static_cast<py::ssize_t>(kept->size());
-  if constexpr (std::is_arithmetic_v<T>) {
-    return py::array_t<T>({n}, {static_cast<py::ssize_t>(sizeof(T))}, kept->data(), owner);
-  } else {
-    static_assert(sizeof(T) == sizeof(double) * T::RowsAtCompileTime, "rows of T must be contiguous");
-    const py::ssize_t m = T::RowsAtCompileTime;
-    const double* first = kept->empty() ? nullptr : kept->front().data();  // no element to point into
-    return py::array_t<double>({n, m}, {static_cast<py::ssize_t>(sizeof(T)), static_cast<py::ssize_t>(sizeof(double))},
-                               first, owner);
-  }
-}
 
 }  // namespace
 
@@ -464,16 +448,7 @@ void bind_control(py::module_& m) {
            }, "The recorded samples as numpy arrays: t, q, dq, u, step, lyapunov, hip_x (copies).")
       .def("take_trajectory", [](GuardedSimulator& s) {
              const Busy busy(s);
-             Trajectory tr = s.take_trajectory();
-             py::dict d;
-             d["t"] = owned(std::move(tr.t));
-             d["q"] = owned(std::move(tr.q));
-             d["dq"] = owned(std::move(tr.dq));
-             d["u"] = owned(std::move(tr.u));
-             d["step"] = owned(std::move(tr.step));
-             d["lyapunov"] = owned(std::move(tr.lyapunov));
-             d["hip_x"] = owned(std::move(tr.hip_x));
-             return d;
+             return owned_trajectory(s.take_trajectory());
            }, "The samples recorded so far as numpy arrays that own the simulator's buffers (no copy); "
               "the simulator's record starts again empty.");
 }

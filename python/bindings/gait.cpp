@@ -17,35 +17,6 @@ namespace {
 
 double finite(py::handle v, const char* name) { return py_convert::scalar(v, name); }
 
-py::dict samples_to_dict(const std::vector<GaitSample>& samples) {
-  const py::ssize_t n = static_cast<py::ssize_t>(samples.size());
-  auto vec = [n](int cols) { return py::array_t<double>({n, static_cast<py::ssize_t>(cols)}); };
-  py::array_t<double> theta(n), time(n), dtheta(n), ddtheta(n), zeta(n);
-  py::array_t<double> q = vec(5), dq = vec(5), ddq = vec(5), u = vec(4), f = vec(2), foot = vec(2);
-  auto put = [](py::array_t<double>& a, py::ssize_t i, const auto& v) {
-    auto r = a.mutable_unchecked<2>();
-    for (py::ssize_t k = 0; k < r.shape(1); ++k) r(i, k) = v[k];
-  };
-  for (py::ssize_t i = 0; i < n; ++i) {
-    const GaitSample& s = samples[i];
-    theta.mutable_at(i) = s.theta;
-    time.mutable_at(i) = s.time;
-    dtheta.mutable_at(i) = s.dtheta;
-    ddtheta.mutable_at(i) = s.ddtheta;
-    zeta.mutable_at(i) = s.zeta;
-    put(q, i, s.q);
-    put(dq, i, s.dq);
-    put(ddq, i, s.ddq);
-    put(u, i, s.u);
-    put(f, i, s.stance_force);
-    put(foot, i, s.swing_foot);
-  }
-  py::dict d;
-  d["theta"] = theta; d["t"] = time; d["dtheta"] = dtheta; d["ddtheta"] = ddtheta; d["zeta"] = zeta;
-  d["q"] = q; d["dq"] = dq; d["ddq"] = ddq; d["u"] = u; d["stance_force"] = f; d["swing_foot"] = foot;
-  return d;
-}
-
 }  // namespace
 
 void bind_gait(py::module_& m) {
@@ -59,10 +30,10 @@ void bind_gait(py::module_& m) {
       // Gait.default is defined in bipedpbc/__init__.py (it finds the packaged data file); this
       // declaration gives it a signature in the generated stub and forwards to that definition.
       .def_static("default", [](std::optional<std::string> robot) {
-             return py::module_::import("bipedpbc").attr("_default_gait")(robot).cast<Gait>();
+             return py::module_::import("bipedpbc").attr("_default_gait")(robot);
            }, "robot"_a = py::none(),
-           "The shipped gait of a shipped robot (bipedpbc.robots()); no argument: RABBIT's optimized "
-           "T = 0.5 s, S = 0.4 m gait (docs/gait.md).")
+           "The shipped gait of a shipped robot (bipedpbc.robots()): a Gait for RABBIT (no argument: its "
+           "optimized T = 0.5 s, S = 0.4 m gait, docs/gait.md), a RobotGait for the others.")
       .def_property("alpha", [](const Gait& g) { return Eigen::MatrixXd(g.alpha); },
                     [](Gait& g, py::handle a) { g.alpha = py_convert::matrix(a, "alpha", 4, 7); },
                     "Bezier coefficients (4, 7): rows q1..q4, columns alpha_0..alpha_6")

@@ -27,10 +27,6 @@ py::array_t<double> stack(const std::array<MatQ, 4>& mats) {
   return out;
 }
 
-void raise_if(Status s, const char* what) {
-  if (s != Status::kOk) throw py::value_error(std::string(what) + ": " + to_string(s));
-}
-
 }  // namespace
 
 py::object model_from_file(const py::object& path);  // robot.cpp

@@ -12,6 +12,8 @@ void bind_gait(py::module_& m);
 void bind_control(py::module_& m);
 void bind_robot(py::module_& m);
 void bind_robot_law(py::module_& m);
+void bind_robot_gait(py::module_& m);
+void bind_robot_simulator(py::module_& m);
 }
 
 PYBIND11_MODULE(_core, m) {
@@ -24,5 +26,7 @@ PYBIND11_MODULE(_core, m) {
   bipedpbc::bindings::bind_robot(m);
   bipedpbc::bindings::bind_robot_law(m);
   bipedpbc::bindings::bind_gait(m);
+  bipedpbc::bindings::bind_robot_gait(m);
   bipedpbc::bindings::bind_control(m);
+  bipedpbc::bindings::bind_robot_simulator(m);  // after SimulationOptions
 }

@@ -1,5 +1,6 @@
 // Bindings of robot descriptions and of RobotModel<N>, one Python class for every compiled N
 // (the numpy arrays take the robot's sizes).
+#include <memory>
 #include <variant>
 
 #include <pybind11/eigen.h>
@@ -11,6 +12,9 @@
 #include "bipedpbc/model.hpp"
 #include "bipedpbc/robot_laws.hpp"
 #include "bipedpbc/robot_model.hpp"
+#include "bipedpbc/robot_simulator.hpp"
+#include "bipedpbc/setup.hpp"
+#include "bipedpbc/zero_dynamics.hpp"
 #include "convert.hpp"
 
 namespace py = pybind11;
@@ -68,19 +72,90 @@ class AnyRobotLaw {
   auto visit(F&& f) const {
     return std::visit([&](const auto& l) { return f(l); }, law_);
   }
+  int dof() const { return visit([](const auto& l) { return static_cast<int>(l.model().kDof); }); }
 
  private:
   using Variant = std::variant<RobotLaw<3>, RobotLaw<5>, RobotLaw<7>>;
   Variant law_;
 };
 
+/// A RobotGait of whichever compiled size.
+class AnyRobotGait {
+ public:
+  using Variant = std::variant<RobotGait<3>, RobotGait<5>, RobotGait<7>>;
+  explicit AnyRobotGait(Variant g) : gait_(std::move(g)) {}
+  /// An empty gait (alpha = 0) for the robot.
+  explicit AnyRobotGait(const RobotDescription& d) : gait_(empty(d)) {}
+
+  int dof() const { return std::visit([](const auto& g) { return static_cast<int>(g.alpha.rows()) + 1; }, gait_); }
+  template <class F>
+  auto visit(F&& f) const {
+    return std::visit([&](const auto& g) { return f(g); }, gait_);
+  }
+  template <class F>
+  auto visit(F&& f) {
+    return std::visit([&](auto& g) { return f(g); }, gait_);
+  }
+  static AnyRobotGait from_json(const std::string& text) {
+    switch (gait_file_dof(text)) {
+      case 3: return AnyRobotGait(RobotGait<3>::from_json(text));
+      case 5: return AnyRobotGait(RobotGait<5>::from_json(text));
+      case 7: return AnyRobotGait(RobotGait<7>::from_json(text));
+      case 0: throw Error("gait file: it gives \"parameters\" (RABBIT's form): load it as a bipedpbc.Gait");
+    }
+    throw Error("gait file: no model is compiled for its robot");
+  }
+
+ private:
+  static Variant empty(const RobotDescription& d) {
+    d.validate();
+    switch (d.dof()) {
+      case 3: { RobotGait<3> g; g.robot = d; return g; }
+      case 5: { RobotGait<5> g; g.robot = d; return g; }
+      case 7: { RobotGait<7> g; g.robot = d; return g; }
+    }
+    throw Error("robot '" + d.name + "': no model is compiled for " + std::to_string(d.dof()) + " degrees of freedom");
+  }
+  Variant gait_;
+};
+
+/// The model of `model` and the gait of `gait` at one size (Error if they differ), to f(model, gait).
+template <class F>
+auto with_model_and_gait(const AnyRobotModel& model, const AnyRobotGait& gait, F&& f) {
+  if (model.dof() != gait.dof())
+    throw Error("the gait is for a robot with " + std::to_string(gait.dof()) + " coordinates, the model has " +
+                std::to_string(model.dof()));
+  return model.visit([&](const auto& md) {
+    constexpr int N = std::decay_t<decltype(md)>::kDof;
+    return gait.visit([&](const auto& g) {
+      if constexpr (std::decay_t<decltype(g)>::Outputs::RowsAtCompileTime == N - 1) return f(md, g);
+      else return decltype(f(md, std::declval<const RobotGait<N>&>()))();  // unreachable: sizes checked
+    });
+  });
+}
+
+/// RobotZeroDynamics of the size of its model.
+class AnyRobotZeroDynamics {
+ public:
+  AnyRobotZeroDynamics(const AnyRobotModel& model, const AnyRobotGait& gait, int panels)
+      : zd_(with_model_and_gait(model, gait, [&](const auto& md, const auto& g) -> Variant {
+          constexpr int N = std::decay_t<decltype(md)>::kDof;
+          return std::make_shared<RobotZeroDynamics<N>>(md, g, panels);
+        })) {}
+  template <class F>
+  auto visit(F&& f) const {
+    return std::visit([&](const auto& z) { return f(*z); }, zd_);
+  }
+
+ private:
+  using Variant = std::variant<std::shared_ptr<RobotZeroDynamics<3>>, std::shared_ptr<RobotZeroDynamics<5>>,
+                               std::shared_ptr<RobotZeroDynamics<7>>>;
+  Variant zd_;
+};
+
 template <class M>
 typename M::Vec vec(const M&, const py::handle& obj, const char* name) {
   return py_convert::vector(obj, name, M::kDof);
-}
-
-void raise_if(Status s, const char* what) {
-  if (s != Status::kOk) throw py::value_error(std::string(what) + ": " + to_string(s));
 }
 
 template <class Points>
@@ -292,6 +367,229 @@ void bind_robot_law(py::module_& m) {
                return d;
              });
            }, "q"_a, "dq"_a, "Torques u (N-1,), outputs y, dy, and the law's Lyapunov value and predicted rate.");
+}
+
+/// RobotSimulator of the size of its plant.
+class AnyRobotSimulator {
+ public:
+  AnyRobotSimulator(const AnyRobotModel& plant, const AnyRobotLaw& law, const AnyRobotGait& gait,
+                    const SimulationOptions& options)
+      : sim_(with_model_and_gait(plant, gait, [&](const auto& md, const auto& g) -> Variant {
+          constexpr int N = std::decay_t<decltype(md)>::kDof;
+          if (law.dof() != N)
+            throw Error("the law is for a robot with " + std::to_string(law.dof()) + " coordinates, the plant has " +
+                        std::to_string(N));
+          return law.visit([&](const auto& l) -> Variant {
+            if constexpr (std::is_same_v<std::decay_t<decltype(l)>, RobotLaw<N>>)
+              return std::make_shared<RobotSimulator<N>>(md, l, g, options);
+            else
+              return {};  // unreachable: sizes checked
+          });
+        })) {}
+  template <class F>
+  auto visit(F&& f) const {
+    return std::visit([&](const auto& z) { return f(*z); }, sim_);
+  }
+  template <class F>
+  auto visit(F&& f) {
+    return std::visit([&](auto& z) { return f(*z); }, sim_);
+  }
+
+ private:
+  using Variant = std::variant<std::shared_ptr<RobotSimulator<3>>, std::shared_ptr<RobotSimulator<5>>,
+                               std::shared_ptr<RobotSimulator<7>>>;
+  Variant sim_;
+};
+
+void bind_robot_gait(py::module_& m) {
+  py::class_<AnyRobotGait>(m, "RobotGait",
+                           "Virtual constraints of any biped (bipedpbc.Gait's fields, N - 1 outputs), with the "
+                           "robot description it was designed for; its file is a gait file with a \"robot\" object.")
+      .def(py::init<const RobotDescription&>(), "robot"_a, "An empty gait (alpha = 0) for the robot.")
+      .def_property_readonly("dof", &AnyRobotGait::dof, "coordinates N of its robot")
+      .def_property("alpha", [](const AnyRobotGait& a) { return a.visit([](const auto& g) { return Eigen::MatrixXd(g.alpha); }); },
+                    [](AnyRobotGait& a, py::handle v) {
+                      a.visit([&](auto& g) { g.alpha = py_convert::matrix(v, "alpha", static_cast<int>(g.alpha.rows()), 7); });
+                    }, "Bezier coefficients (N-1, 7): rows the actuated joints, columns alpha_0..alpha_6")
+      .def_property("theta_plus", [](const AnyRobotGait& a) { return a.visit([](const auto& g) { return g.theta_plus; }); },
+                    [](AnyRobotGait& a, py::handle v) { a.visit([&](auto& g) { g.theta_plus = py_convert::scalar(v, "theta_plus"); }); },
+                    "theta right after an impact, rad")
+      .def_property("theta_minus", [](const AnyRobotGait& a) { return a.visit([](const auto& g) { return g.theta_minus; }); },
+                    [](AnyRobotGait& a, py::handle v) { a.visit([&](auto& g) { g.theta_minus = py_convert::scalar(v, "theta_minus"); }); },
+                    "theta right before an impact, rad, > theta_plus")
+      .def_property("period", [](const AnyRobotGait& a) { return a.visit([](const auto& g) { return g.period; }); },
+                    [](AnyRobotGait& a, double v) { a.visit([&](auto& g) { g.period = v; }); }, "design step period T, s")
+      .def_property("step_length", [](const AnyRobotGait& a) { return a.visit([](const auto& g) { return g.step_length; }); },
+                    [](AnyRobotGait& a, double v) { a.visit([&](auto& g) { g.step_length = v; }); }, "design step length S, m")
+      .def_property("description", [](const AnyRobotGait& a) { return a.visit([](const auto& g) { return g.description; }); },
+                    [](AnyRobotGait& a, const std::string& v) { a.visit([&](auto& g) { g.description = v; }); },
+                    "free text describing the gait")
+      .def_property("design_json", [](const AnyRobotGait& a) { return a.visit([](const auto& g) { return g.design_json; }); },
+                    [](AnyRobotGait& a, const std::string& v) { a.visit([&](auto& g) { g.design_json = v; }); },
+                    "free-form design record, JSON text")
+      .def_property_readonly("robot", [](const AnyRobotGait& a) { return a.visit([](const auto& g) { return g.robot; }); },
+                             "the RobotDescription the gait was designed for")
+      .def("validate", [](const AnyRobotGait& a) { a.visit([](const auto& g) { g.validate(); }); },
+           "Raise bipedpbc.Error naming an inconsistency.")
+      .def("check_against", [](const AnyRobotGait& a, const AnyRobotModel& md, double tol) {
+             with_model_and_gait(md, a, [&](const auto& model, const auto& g) { g.check_against(model, tol); return 0; });
+           }, "model"_a, "tol"_a = 1e-6, "Raise bipedpbc.Error unless the gait fits the RobotModel to `tol`.")
+      .def("phase", [](const AnyRobotGait& a, double th) { return a.visit([&](const auto& g) { return g.phase(th); }); }, "theta"_a,
+           "s = (theta - theta+) / (theta- - theta+)")
+      .def("desired", [](const AnyRobotGait& a, double th) {
+             return a.visit([&](const auto& g) {
+               typename std::decay_t<decltype(g)>::Outputs hd, dhd, ddhd;
+               g.desired(th, hd, dhd, ddhd);
+               return py::make_tuple(Eigen::VectorXd(hd), Eigen::VectorXd(dhd), Eigen::VectorXd(ddhd));
+             });
+           }, "theta"_a, "(h_d, dh_d/dtheta, d2h_d/dtheta2) at theta")
+      .def("manifold_point", [](const AnyRobotGait& a, double th, const AnyRobotModel& md) {
+             return with_model_and_gait(md, a, [&](const auto& model, const auto& g) {
+               const auto p = manifold_point(model, g, th);
+               return py::make_tuple(Eigen::VectorXd(p.q), Eigen::VectorXd(p.dq), Eigen::VectorXd(p.ddq));
+             });
+           }, "theta"_a, "model"_a, "(q, dq/dtheta, d2q/dtheta2) on the manifold of `model`")
+      .def("configuration", [](const AnyRobotGait& a, double th, const AnyRobotModel& md) {
+             return with_model_and_gait(md, a, [&](const auto& model, const auto& g) {
+               return Eigen::VectorXd(manifold_point(model, g, th).q);
+             });
+           }, "theta"_a, "model"_a, "The configuration q on the manifold at theta.")
+      .def_static("load", [](const py::object& path) {
+             return AnyRobotGait::from_json(read_gait_file(py_convert::path(path)));
+           }, "path"_a, "Read a gait file with a \"robot\" object (docs/files.md).")
+      .def_static("from_json", [](py::handle t) { return AnyRobotGait::from_json(py_convert::text(t, "gait text")); },
+                  "text"_a, "Parse the JSON text of a gait file with a \"robot\" object.")
+      .def("to_json", [](const AnyRobotGait& a) { return a.visit([](const auto& g) { return g.to_json(); }); },
+           "The gait as the JSON text of a gait file.")
+      .def("save", [](const AnyRobotGait& a, const py::object& path) {
+             a.visit([&](const auto& g) { g.save(py_convert::path(path)); });
+           }, "path"_a, "Write the gait file (whole or not at all).")
+      .def_static("from_free_coefficients", [](const AnyRobotModel& md, py::handle free) {
+             return md.visit([&](const auto& model) {
+               constexpr int N = std::decay_t<decltype(model)>::kDof;
+               return AnyRobotGait(make_invariant_gait<N>(model, py_convert::matrix(free, "free", N - 1, kBezierDegree - 1)));
+             });
+           }, "model"_a, "free"_a,
+           "The hybrid-invariant gait with alpha_2..alpha_6 = free (N-1, 5); alpha_0, alpha_1, theta+- follow.")
+      .def("__repr__", [](const AnyRobotGait& a) {
+        return a.visit([](const auto& g) {
+          return "RobotGait('" + g.robot.name + "', T=" + std::to_string(g.period) + ", S=" + std::to_string(g.step_length) + ")";
+        });
+      });
+
+  py::class_<AnyRobotZeroDynamics>(m, "RobotZeroDynamics",
+                                   "Hybrid zero dynamics of a RobotGait on a RobotModel (as bipedpbc.ZeroDynamics).")
+      .def(py::init<const AnyRobotModel&, const AnyRobotGait&, int>(), "model"_a, "gait"_a, "panels"_a = 64)
+      .def_property_readonly("analysis", [](const AnyRobotZeroDynamics& z) {
+             return z.visit([](const auto& zd) {
+               const auto& a = zd.analysis();
+               auto ns = py::module_::import("types").attr("SimpleNamespace");
+               py::object impact = ns("q_plus"_a = Eigen::VectorXd(a.impact.q_plus), "dq_plus"_a = Eigen::VectorXd(a.impact.dq_plus),
+                                      "impulse"_a = a.impact.impulse, "liftoff_velocity"_a = a.impact.liftoff_velocity);
+               return ns("periodic"_a = a.periodic, "delta2"_a = a.delta2, "zeta_minus"_a = a.zeta_minus,
+                         "zeta_plus"_a = a.zeta_plus, "w_minus"_a = a.w_minus, "zeta_margin"_a = a.zeta_margin,
+                         "inertia_min"_a = a.inertia_min, "period"_a = a.period, "step_length"_a = a.step_length,
+                         "invariance_error"_a = a.invariance_error, "impact"_a = impact,
+                         "q_minus"_a = Eigen::VectorXd(a.q_minus), "dq_minus"_a = Eigen::VectorXd(a.dq_minus));
+             });
+           }, "the analysis, with HzdAnalysis's attribute names")
+      .def("poincare_map", [](const AnyRobotZeroDynamics& z, double zm) { return z.visit([&](const auto& zd) { return zd.poincare_map(zm); }); },
+           "zeta_minus"_a, "zeta- of the next step; NaN if theta stops before theta-.")
+      .def("zeta", [](const AnyRobotZeroDynamics& z, double th, double zp) { return z.visit([&](const auto& zd) { return zd.zeta(th, zp); }); },
+           "theta"_a, "zeta_plus"_a, "zeta(theta) = zeta+ - W(theta)")
+      .def("inertia", [](const AnyRobotZeroDynamics& z, double th) { return z.visit([&](const auto& zd) { return zd.inertia(th); }); },
+           "theta"_a, "I(theta) = sigma / dtheta, kg m^2")
+      .def("acceleration", [](const AnyRobotZeroDynamics& z, double th, double dth) {
+             return z.visit([&](const auto& zd) { return zd.acceleration(th, dth); });
+           }, "theta"_a, "dtheta"_a, "d2 theta/dt2 on the manifold")
+      .def("sample", [](const AnyRobotZeroDynamics& z, int n) { return z.visit([&](const auto& zd) { return samples_to_dict(zd.sample(n)); }); },
+           "n"_a, "n samples of the orbit uniform in theta (as ZeroDynamics.sample)")
+      .def("sample_at_thetas", [](const AnyRobotZeroDynamics& z, const std::vector<double>& thetas) {
+             return z.visit([&](const auto& zd) {
+               std::vector<typename std::decay_t<decltype(zd)>::Sample> s;
+               for (double th : thetas) s.push_back(zd.sample_at(th));
+               return samples_to_dict(s);
+             });
+           }, "thetas"_a, "samples at given theta values (time not filled)");
+}
+
+void bind_robot_simulator(py::module_& m) {
+  m.def("gait_file_dof", [](const py::object& path) { return gait_file_dof(read_gait_file(py_convert::path(path))); },
+        "path"_a, "The coordinates of the robot of a gait file with \"robot\" (a RobotGait's), 0 for RABBIT's form "
+                  "(\"parameters\", a Gait's).");
+  m.def("robot_gains", [](const std::string& name, const AnyRobotModel& model, const AnyRobotGait& gait, double rate) {
+        return with_model_and_gait(model, gait, [&](const auto& md, const auto& g) {
+          constexpr int N = std::decay_t<decltype(md)>::kDof;
+          const RobotGains<N> k = robot_gains<N>(name, md, g, rate);
+          return py::make_tuple(Eigen::MatrixXd(k.gain1), Eigen::MatrixXd(k.gain2));
+        });
+      }, "name"_a, "model"_a, "gait"_a, "rate"_a = kDefaultRate,
+      "(gain1, gain2) of the registry's law `name` on any robot at tuning rate `rate`, by its rule.");
+  m.def("off_orbit_state", [](const AnyRobotModel& model, const AnyRobotGait& gait, py::handle q_offset,
+                                    double velocity_scale) {
+        return with_model_and_gait(model, gait, [&](const auto& md, const auto& g) {
+          constexpr int N = std::decay_t<decltype(md)>::kDof;
+          const VecN<N - 1> offset =
+              q_offset.is_none() ? case_study_offset<N>() : VecN<N - 1>(py_convert::vector(q_offset, "q_offset", N - 1));
+          const RobotState<N> x = robot_off_orbit_state<N>(md, g, offset, velocity_scale);
+          return py::make_tuple(Eigen::VectorXd(x.q), Eigen::VectorXd(x.dq));
+        });
+      }, "model"_a, "gait"_a, "q_offset"_a = py::none(), "velocity_scale"_a = kCaseStudyVelocityScale,
+      "The case studies' off-orbit start of any robot (setup.hpp): the orbit state at theta+ with the joints "
+      "offset by q_offset (default: the hips by (0.02, -0.02) rad, every joint below by 0.03 (stance) and "
+      "0.05 (swing)) and the velocity scaled.");
+  m.def("orbit_state", [](const AnyRobotModel& model, const AnyRobotGait& gait, py::object theta_or_none) {
+        return with_model_and_gait(model, gait, [&](const auto& md, const auto& g) {
+          constexpr int N = std::decay_t<decltype(md)>::kDof;
+          const double theta = theta_or_none.is_none() ? g.theta_plus : theta_or_none.cast<double>();
+          const RobotState<N> x = robot_orbit_state<N>(md, g, theta);
+          return py::make_tuple(Eigen::VectorXd(x.q), Eigen::VectorXd(x.dq));
+        });
+      }, "model"_a, "gait"_a, "theta"_a = py::none(),
+      "(q, dq) on the gait's periodic orbit of any robot at theta (default theta+).");
+
+  py::class_<AnyRobotSimulator>(m, "RobotSimulator",
+                                "Hybrid simulation of any robot under a RobotLaw on CVODE (robot_simulator.hpp): "
+                                "impacts and falls by root-finding, a sampled (restarted at every instant) or "
+                                "continuous controller. Real-robot conditions are bipedpbc.Simulator's (RABBIT).")
+      .def(py::init<const AnyRobotModel&, const AnyRobotLaw&, const AnyRobotGait&, const SimulationOptions&>(),
+           "plant"_a, "law"_a, "gait"_a, py::arg_v("options", SimulationOptions{}, "SimulationOptions()"),
+           "A closed loop of `plant` and `law` (copied) tracking `gait`.")
+      .def("reset", [](AnyRobotSimulator& s, py::handle q0, py::handle dq0) {
+             s.visit([&](auto& sim) {
+               constexpr int N = std::decay_t<decltype(sim.q())>::RowsAtCompileTime;
+               sim.reset(py_convert::vector(q0, "q0", N), py_convert::vector(dq0, "dq0", N));
+             });
+           }, "q0"_a, "dq0"_a, "Starts at (q0, dq0) at t = 0.")
+      .def("run", [](AnyRobotSimulator& s) {
+             py::gil_scoped_release free;  // the simulator owns its plant and law
+             return s.visit([](auto& sim) { return sim.run(); });
+           }, "Runs until options.steps impacts, a fall or a failure; returns the Outcome.")
+      .def_property_readonly("outcome", [](const AnyRobotSimulator& s) { return s.visit([](const auto& sim) { return sim.outcome(); }); })
+      .def_property_readonly("reason", [](const AnyRobotSimulator& s) { return s.visit([](const auto& sim) { return sim.reason(); }); })
+      .def_property_readonly("time", [](const AnyRobotSimulator& s) { return s.visit([](const auto& sim) { return sim.time(); }); })
+      .def_property_readonly("stats", [](const AnyRobotSimulator& s) { return s.visit([](const auto& sim) { return sim.stats(); }); })
+      .def_property_readonly("solver_steps", [](const AnyRobotSimulator& s) { return s.visit([](const auto& sim) { return sim.solver_steps(); }); })
+      .def_property_readonly("rhs_evaluations", [](const AnyRobotSimulator& s) { return s.visit([](const auto& sim) { return sim.rhs_evaluations(); }); })
+      .def_property_readonly("solver_restarts", [](const AnyRobotSimulator& s) { return s.visit([](const auto& sim) { return sim.solver_restarts(); }); })
+      .def_property_readonly("steps", [](const AnyRobotSimulator& s) {
+             return s.visit([](const auto& sim) {
+               py::list out;
+               for (const auto& r : sim.steps()) {
+                 py::dict d;
+                 d["index"] = r.index; d["t_start"] = r.t_start; d["t_impact"] = r.t_impact; d["period"] = r.period;
+                 d["length"] = r.length; d["lyapunov_before"] = r.lyapunov_before; d["lyapunov_after"] = r.lyapunov_after;
+                 d["impulse"] = r.impulse; d["liftoff_velocity"] = r.liftoff_velocity;
+                 d["q_minus"] = Eigen::VectorXd(r.q_minus); d["dq_minus"] = Eigen::VectorXd(r.dq_minus);
+                 d["q_plus"] = Eigen::VectorXd(r.q_plus); d["dq_plus"] = Eigen::VectorXd(r.dq_plus);
+                 out.append(d);
+               }
+               return out;
+             });
+           }, "a dict for every completed step (StepRecord's fields)")
+      .def("take_trajectory", [](AnyRobotSimulator& s) {
+             return s.visit([](auto& sim) { return owned_trajectory(sim.take_trajectory()); });
+           }, "The recorded samples as numpy arrays (moved out: the record starts again empty).");
 }
 
 py::object model_from_file(const py::object& path) {

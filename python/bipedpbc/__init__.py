@@ -28,8 +28,11 @@ from ._core import (  # noqa: F401,E402
     PassivityHzd,
     PhForm,
     RobotDescription,
+    RobotGait,
     RobotLaw,
     RobotModel,
+    RobotSimulator,
+    RobotZeroDynamics,
     SimulationOptions,
     Simulator,
     Status,
@@ -49,17 +52,20 @@ def robots() -> dict[str, str]:
             if entry.name.endswith(".json")}
 
 
-def _default_gait(robot: str | None = None) -> Gait:
-    """The shipped gait of `robot` (None: RABBIT's optimized T = 0.5 s, S = 0.4 m gait, docs/gait.md).
-    Gait.default() (bound in _core) calls this."""
+# The shipped gait of each shipped robot (docs/gait.md): designed by `bipedpbc design-gait --robot`.
+SHIPPED_GAITS = {"rabbit": DEFAULT_GAIT_FILE, "three_link": "three_link_T0.6_S0.6.json",
+                 "seven_link": "seven_link_T0.5_S0.4.json"}
+
+
+def _default_gait(robot: str | None = None) -> Gait | RobotGait:
+    """The shipped gait of `robot` (None: RABBIT's optimized T = 0.5 s, S = 0.4 m gait, docs/gait.md):
+    a Gait for RABBIT, a RobotGait for the others. Gait.default() (bound in _core) calls this."""
     shipped = robots()
     if robot is not None and robot not in shipped:
         raise Error(f"unknown robot {robot!r}: the shipped robots are {', '.join(shipped)}")
-    if robot not in (None, "rabbit"):
-        raise Error(f"no gait is shipped for {robot!r} yet: in this version gaits, controllers and the simulator "
-                    "run on five-link robots (RobotModel gives the dynamics of every shipped robot)")
-    with _resources.as_file(_resources.files(__name__) / "data" / DEFAULT_GAIT_FILE) as path:
-        return Gait.load(path)
+    name = SHIPPED_GAITS[robot or "rabbit"]
+    with _resources.as_file(_resources.files(__name__) / "data" / name) as path:
+        return Gait.load(path) if name == DEFAULT_GAIT_FILE else RobotGait.load(path)
 
 
 from . import _repr  # noqa: E402
@@ -68,11 +74,13 @@ _repr.install()
 
 from .simulation import (  # noqa: E402
     CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, CONTROLLERS, DEFAULT_RATE, REGISTRY, Interrupted,
-    SimulationResult,
+    RobotController, SimulationResult, load_gait,
     controller_gains, make_controller, off_orbit_state, orbit_state, simulate)
 
 __all__ = ["ControlOutput", "Controller", "Error", "Gait", "HzdAnalysis", "IdaPbc", "ImpactResult", "IoLinearization",
-           "LegSegment", "Link", "Model", "Outcome", "OutputPd", "Parameters", "PassivityHzd", "PhForm", "RobotDescription", "RobotLaw", "RobotModel", "SimulationOptions", "Simulator", "Status",
+           "LegSegment", "Link", "Model", "Outcome", "OutputPd", "Parameters", "PassivityHzd", "PhForm", "RobotController",
+           "RobotDescription", "RobotGait", "RobotLaw", "RobotModel", "RobotSimulator", "RobotZeroDynamics",
+           "SimulationOptions", "Simulator", "Status",
            "StepRecord", "ZeroDynamics", "__version__", "bezier", "CASE_STUDY_Q_OFFSET", "CASE_STUDY_VELOCITY_SCALE",
            "CONTROLLERS", "DEFAULT_RATE", "Interrupted", "REGISTRY", "SimulationResult", "controller_gains", "make_controller",
-           "off_orbit_state", "orbit_state", "robots", "simulate"]
+           "load_gait", "off_orbit_state", "orbit_state", "robots", "simulate"]

@@ -17,7 +17,9 @@ def _signatures(message: str) -> str:
     found = []
     for params in _OVERLOAD.findall(message):
         names = [n for n in _NAME.findall(params) if n != "self"]
-        found.append("(" + ", ".join(names) + ")")
+        signature = "(" + ", ".join(names) + ")"
+        if signature not in found:  # overloads for other types (Model, RobotModel) name the same
+            found.append(signature)
     return " or ".join(found) or "other arguments"
 
 

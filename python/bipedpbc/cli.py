@@ -9,9 +9,9 @@ import numpy as np
 
 from . import __version__
 from ._core import (CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, DEFAULT_RATE, MAX_DELAY_SAMPLES, MAX_STEPS, Error,
-                    Model, Parameters, RobotDescription, SimulationOptions)
+                    Model, Parameters, RobotDescription, RobotModel, SimulationOptions)
 from .files import json_text
-from .simulation import CONTROLLERS, REGISTRY, SIMULATORS, Interrupted
+from .simulation import CONTROLLERS, REGISTRY, SIMULATORS, Interrupted, gait_file_dof
 
 _DEFAULTS = SimulationOptions()  # the library's simulation defaults, shown in --help
 
@@ -39,8 +39,9 @@ NON_NEGATIVE = _number("value", 0)
 POSITIVE = _number("value", 0, lo_open=True)
 
 
-def _robot_description(args) -> RobotDescription | None:
-    """The description --robot names (a shipped robot or a file), five-link; None without --robot."""
+def _robot_description(args, any_size: bool = False) -> RobotDescription | None:
+    """The description --robot names (a shipped robot or a file); None without --robot. Five-link
+    unless the command runs any robot (any_size)."""
     robot = getattr(args, "robot", None)
     if not robot:
         return None
@@ -49,10 +50,16 @@ def _robot_description(args) -> RobotDescription | None:
     if robot not in shipped and not Path(robot).exists():
         raise Error(f"unknown robot {robot!r}: neither a shipped robot ({', '.join(shipped)}) nor a file")
     d = RobotDescription.load(shipped.get(robot, robot))
-    if d.dof != 5:
-        raise Error(f"robot {d.name!r} has {d.dof} links: in this version {args.command} runs five-link robots "
-                    "only (bipedpbc.RobotModel.from_file gives the dynamics of any shipped robot)")
+    if d.dof != 5 and not any_size:
+        raise Error(f"robot {d.name!r} has {d.dof} links: {args.command} runs five-link robots only "
+                    "(design-gait, simulate and reproduce take any robot)")
     return d
+
+
+def _other_robot(args) -> RobotDescription | None:
+    """The --robot description when it is not five-link (the RobotModel path), else None."""
+    d = _robot_description(args, any_size=True)
+    return d if d is not None and d.dof != 5 else None
 
 
 def _robot_parameters(args) -> Parameters | None:
@@ -102,8 +109,14 @@ def cmd_draw(args) -> int:
 def cmd_reproduce(args) -> int:
     """The main job: the paper's case studies and figures, our sweeps, an animation, a report."""
     from . import Gait
-    from .reproduce import reproduce
+    from .reproduce import reproduce, reproduce_robot
 
+    other = _other_robot(args)
+    if other is not None:
+        from . import RobotGait
+        report = reproduce_robot(Path(args.out), other, RobotGait.load(args.gait) if args.gait else None)
+        print(f"report: {report}")
+        return 0
     gait = Gait.load(args.gait) if args.gait else None
     plant = _robot_parameters(args)
     report = reproduce(Path(args.out), quick=args.quick, scheduler=args.scheduler, workers=args.workers, gait=gait,
@@ -115,12 +128,16 @@ def cmd_reproduce(args) -> int:
 def cmd_design_gait(args) -> int:
     from .gait_design import DesignSpec, GaitDesignError, design_gait, verify_gait
 
-    model = _model(args)
-    # The limits of a --robot file are its own unless a flag overrides them.
-    robot, defaults = _robot_description(args), DesignSpec()
+    # The limits of a --robot file are its own unless a flag overrides them: each joint's for a
+    # robot other than five-link, the smallest for a five-link one (RABBIT's form of the spec).
+    robot, defaults = _robot_description(args, any_size=True), DesignSpec()
+    other = robot is not None and robot.dof != 5
+    model = RobotModel(robot) if other else _model(args)
     max_torque = args.max_torque or (min(robot.torque_limits) if robot else defaults.max_torque)
     friction = args.friction or (robot.friction if robot else defaults.friction)
-    spec = DesignSpec(period=args.period, step_length=args.length, max_torque=max_torque, friction=friction)
+    per_joint = tuple(robot.torque_limits) if other and not args.max_torque else None
+    spec = DesignSpec(period=args.period, step_length=args.length, max_torque=max_torque, friction=friction,
+                      max_delta2=args.max_delta2, torque_limits=per_joint)
     try:
         gait = design_gait(model, spec, max_iter=args.max_iter)
     except GaitDesignError as e:
@@ -135,6 +152,9 @@ def cmd_design_gait(args) -> int:
 
 
 def cmd_simulate(args) -> int:
+    other = _other_robot(args)
+    if other is not None or (args.gait and gait_file_dof(args.gait)):
+        return _simulate_other_robot(args, other)
     from . import Gait, controller_gains, make_controller, off_orbit_state, orbit_state, simulate
     from .plots import case_study_figures
 
@@ -149,14 +169,7 @@ def cmd_simulate(args) -> int:
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise ValueError(f"--out {args.out} is a file; give a folder (it is created if missing)")
     gains = controller_gains(args.controller, gait, args.rate)
-    spec = next(s for s in REGISTRY if s["name"] == args.controller)
-    for name in ("R1", "R2", "Kp", "Kd"):
-        value = getattr(args, name)
-        if value is not None:
-            if name not in spec["gains"]:
-                raise ValueError(f"--{name}: {args.controller} has no gain {name}; its gains are "
-                                 f"{', '.join('--' + g for g in spec['gains'])}")
-            gains[name] = value
+    gains.update(_gain_flags(args))
     controller = make_controller(args.controller, controller_model, gait, **gains)
     if args.start == "orbit":
         x0 = orbit_state(plant, gait)
@@ -169,6 +182,24 @@ def cmd_simulate(args) -> int:
     out = result.save(args.out)
     if not args.no_figures:
         case_study_figures(result, controller, plant, out)
+    return _report_run(args, result, out)
+
+
+def _gain_flags(args) -> dict:
+    """--R1, --R2, --Kp, --Kd given on the command line (each a scalar times I)."""
+    spec = next(s for s in REGISTRY if s["name"] == args.controller)
+    gains = {}
+    for name in ("R1", "R2", "Kp", "Kd"):
+        value = getattr(args, name)
+        if value is not None:
+            if name not in spec["gains"]:
+                raise ValueError(f"--{name}: {args.controller} has no gain {name}; its gains are "
+                                 f"{', '.join('--' + g for g in spec['gains'])}")
+            gains[name] = value
+    return gains
+
+
+def _report_run(args, result, out: Path) -> int:
     last = result.steps[-1] if result.steps else None
     told = "" if result.status == "completed" else f" ({result.reason})"
     print(f"{args.controller}: {result.status}{told}; {len(result.steps)} step{'s' if len(result.steps) != 1 else ''} "
@@ -178,6 +209,50 @@ def cmd_simulate(args) -> int:
           f"saturated at {100 * result.saturated_fraction:.1f} % of the instants")
     print(f"wrote {out / 'summary.json'}, {out / 'trajectory.npz'}" + ("" if args.no_figures else " and figures"))
     return 0 if result.status == "completed" else 1
+
+
+def _simulate_other_robot(args, robot: RobotDescription | None) -> int:
+    """simulate on a robot other than five-link: its RobotModel, RobotGait and RobotSimulator."""
+    from . import Gait, RobotGait
+    from ._core import robot_gains
+    from .plots import robot_walk_figure
+    from .simulation import make_controller, off_orbit_state, orbit_state, simulate
+
+    if args.gait:
+        gait = RobotGait.load(args.gait)
+    elif robot is not None and robot.name in _shipped_robots():
+        gait = Gait.default(robot.name)
+    else:
+        raise Error(f"robot {robot.name!r} has no shipped gait: give one with --gait (design-gait --robot writes one)")
+    plant = RobotModel(robot if robot is not None else gait.robot)
+    refused = [flag for flag, used in (("--uncertainty", args.uncertainty > 0), ("--parameters", bool(args.parameters)),
+                                       ("--simulator mujoco", args.simulator != "rigid"))
+               if used]
+    if refused:
+        raise Error(f"{', '.join(refused)}: run RABBIT's five-link model only")
+    if Path(args.out).exists() and not Path(args.out).is_dir():
+        raise ValueError(f"--out {args.out} is a file; give a folder (it is created if missing)")
+    model = RobotModel(gait.robot)
+    names = next(s["gains"] for s in REGISTRY if s["name"] == args.controller)
+    gains = dict(zip(names, robot_gains(args.controller, model, gait, args.rate)))
+    gains.update(_gain_flags(args))
+    controller = make_controller(args.controller, model, gait, **gains)
+    q_offset = None if args.q_offset == list(CASE_STUDY_Q_OFFSET) else args.q_offset
+    x0 = orbit_state(plant, gait) if args.start == "orbit" else \
+        off_orbit_state(plant, gait, q_offset=q_offset, velocity_scale=args.velocity_scale)
+    print(f"simulating {args.controller} on {plant.description.name}, {args.steps} steps ...", flush=True)
+    result = simulate(controller, *x0, plant=plant, steps=args.steps, control_period=args.control_period,
+                      unilateral_contact=not args.no_contact_check, record_every=args.record_every,
+                      **hardware_conditions(args))
+    out = result.save(args.out)
+    if not args.no_figures:
+        robot_walk_figure(result, gait, out / "walk.png")
+    return _report_run(args, result, out)
+
+
+def _shipped_robots() -> dict:
+    from . import robots
+    return robots()
 
 
 def hardware_conditions(args) -> dict:
@@ -252,8 +327,8 @@ def build_parser() -> argparse.ArgumentParser:
         g.add_argument("--robot", metavar="NAME|FILE",
                        help="a shipped robot (rabbit, three_link, seven_link) or a robot description file "
                             "(docs/files.md): its masses, lengths and inertias, and for design-gait its torque "
-                            "limit and friction (simulate's real-robot flags set those); five-link robots only "
-                            "in this version")
+                            "limits and friction (simulate's real-robot flags set those); design-gait, simulate "
+                            "and reproduce take robots of any size, the other commands five-link ones")
         return p
 
 
@@ -272,6 +347,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"joint torque limit [N m] (default: the --robot file's smallest, else {spec.max_torque:g})")
     p.add_argument("--friction", type=POSITIVE, default=None,
                    help=f"friction coefficient mu (default: the --robot file's, else {spec.friction:g})")
+    p.add_argument("--max-delta2", type=_number("Poincare map derivative", 0, 1, lo_open=True), default=spec.max_delta2,
+                   metavar="D", help=f"largest delta^2 of the restricted Poincare map: the smaller, the faster the "
+                                     f"gait's own convergence (default {spec.max_delta2:g})")
     p.add_argument("--max-iter", type=_number("iteration count", 1, 100000, integer=True), default=300, help="SLSQP iterations per attempt")
     p.add_argument("--out", default="gait.json", help="output gait file (default gait.json)")
     p.set_defaults(func=cmd_design_gait)
@@ -295,13 +373,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="keep every K-th control instant in trajectory.npz (the impacts always; default 1)")
     p.add_argument("--no-contact-check", action="store_true",
                    help="a stance foot that would pull on the ground is not a fall (the paper's setting)")
-    p.add_argument("--q-offset", type=float, nargs=4, default=list(CASE_STUDY_Q_OFFSET), metavar="RAD",
-                   help=f"case-study start: joints off the gait at theta+ (default {' '.join(map(str, CASE_STUDY_Q_OFFSET))})")
+    p.add_argument("--q-offset", type=float, nargs="+", default=list(CASE_STUDY_Q_OFFSET), metavar="RAD",
+                   help=f"case-study start: joints off the gait at theta+, one per joint (default "
+                        f"{' '.join(map(str, CASE_STUDY_Q_OFFSET))}; on other robots the hips as these, every joint "
+                        "below them as the knees)")
     p.add_argument("--velocity-scale", type=POSITIVE, default=CASE_STUDY_VELOCITY_SCALE, metavar="F",
                    help=f"case-study start: the orbit's velocity times F (default {CASE_STUDY_VELOCITY_SCALE:g})")
     p.add_argument("--control-period", type=NON_NEGATIVE, default=_DEFAULTS.control_period,
                    help=f"zero-order hold [s]; 0 = continuous (default {_DEFAULTS.control_period})")
-    p.add_argument("--gait", metavar="FILE", help="gait file (default: the shipped RABBIT gait)")
+    p.add_argument("--gait", metavar="FILE", help="gait file (default: the shipped gait of --robot, else RABBIT's)")
     p.add_argument("--simulator", choices=SIMULATORS, default=SIMULATORS[0],
                    help="rigid impacts (the library's CVODE simulator) or MuJoCo's soft contact, which needs "
                         "pip install 'bipedpbc[mujoco]' (docs/mujoco.md; default rigid)")

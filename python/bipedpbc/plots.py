@@ -311,6 +311,33 @@ def case_study_figures(result, controller, model: Model, outdir: Path, prefix: s
     return paths
 
 
+def robot_walk_figure(results: Dict[str, object], gait, path: Path, title: str = "") -> Path:
+    """Walks of any robot, one curve a controller: (a) each step's period and (b) length against the
+    gait's, (c) the controller's Lyapunov value at the start of each step, log scale. `results`:
+    controller name -> SimulationResult (or one SimulationResult)."""
+    plt = _pyplot()
+    if not isinstance(results, dict):
+        results = {results.controller: results}
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
+    for name, r in results.items():
+        k = [s["index"] + 1 for s in r.steps]
+        axes[0].plot(k, [s["period"] for s in r.steps], "-o", ms=3, label=name)
+        axes[1].plot(k, [s["length"] for s in r.steps], "-o", ms=3, label=name)
+        axes[2].semilogy(k, np.maximum([s["lyapunov_at_impact"] for s in r.steps], 1e-300), "-o", ms=3, label=name)
+        _note_fall(fig, r)
+    axes[0].axhline(gait.period, color="0.4", ls="--", lw=1, label="gait")
+    axes[1].axhline(gait.step_length, color="0.4", ls="--", lw=1, label="gait")
+    for ax, ylabel, what in ((axes[0], "period [s]", "(a) step period"), (axes[1], "length [m]", "(b) step length"),
+                             (axes[2], "value after the impact", "(c) Lyapunov value")):
+        _finish(ax, "step", ylabel, what)
+        _integer_ticks(ax)
+    for ax in axes[:2]:
+        ax.ticklabel_format(axis="y", useOffset=False)
+    fig.suptitle(title or f"{gait.robot.name}: {len(results)} controller{'s' if len(results) != 1 else ''}, "
+                          f"gait T = {gait.period:g} s, S = {gait.step_length:g} m")
+    return _save(fig, Path(path))
+
+
 def success_rate_figure(rates: dict, path: Path, title: str = "Monte-Carlo robustness") -> Path:
     """Success rate against the uncertainty fraction, one line per (controller, gain)."""
     plt = _pyplot()

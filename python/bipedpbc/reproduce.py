@@ -7,15 +7,15 @@ import time
 from pathlib import Path
 from typing import Callable, Optional
 
-from ._core import Error, Gait, Model, Parameters, ZeroDynamics
+from ._core import Error, Gait, Model, Parameters, RobotDescription, RobotGait, RobotModel, RobotZeroDynamics, ZeroDynamics
 from .case_studies import case_study_1, case_study_2
 from .files import json_text, write_manifest, write_text
-from .gait_design import verify_gait
+from .gait_design import spec_of, verify_gait
 from .contact_study import contact_study
 from .hardware_study import hardware_study
-from .plots import gait_figures, gain_map_figure, success_rate_figure, walking_animation
+from .plots import gait_figures, gain_map_figure, robot_walk_figure, success_rate_figure, walking_animation
 from .report import render
-from .simulation import make_controller, off_orbit_state, simulate
+from .simulation import CONTROLLERS, make_controller, off_orbit_state, simulate
 from .studies import SweepSpec, cluster, plant_model, save_table, success_rates, sweep
 
 
@@ -99,3 +99,88 @@ def reproduce(out: Path, quick: bool = False, scheduler: Optional[str] = None, w
                    command="reproduce")
     say(f"done in {time.perf_counter() - started:.0f} s: {report}")
     return report
+
+
+def reproduce_robot(out: Path, robot: RobotDescription, gait: Optional[RobotGait] = None,
+                    say: Callable[[str], None] = print) -> Path:
+    """reproduce on a robot other than RABBIT: its gait's checks and case study I (every controller
+    walks 20 steps from the documented off-orbit start, with the 1 ms hold and continuous), with
+    figures and a report. The studies that need RABBIT's Model (uncertainty, sweeps, real-robot
+    conditions, MuJoCo) say so in the report. Returns the report's path."""
+    from . import _default_gait, robots
+
+    started = time.perf_counter()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "manifest.json").unlink(missing_ok=True)
+    if gait is None:
+        if robot.name not in robots():
+            raise Error(f"robot {robot.name!r} has no shipped gait: give one with --gait (design-gait --robot writes one)")
+        gait = _default_gait(robot.name)
+    model = RobotModel(gait.robot)
+    plant = RobotModel(robot)
+    try:
+        gait.check_against(plant)
+    except Error as e:
+        raise Error(f"the robot does not fit the gait: {e}") from None
+
+    say(f"[1/3] gait analysis ({robot.name})")
+    checks = verify_gait(model, gait, spec_of(gait))
+    hzd = RobotZeroDynamics(model, gait, 64).analysis
+    say("[2/3] case study I: every controller, 20 steps from the off-orbit start")
+    q0, dq0 = off_orbit_state(plant, gait)
+    table, figures = {}, {}
+    for label, period in (("hold_1ms", 1e-3), ("continuous", 0.0)):
+        results = {}
+        for name in CONTROLLERS:
+            r = simulate(make_controller(name, model, gait), q0, dq0, plant=plant, steps=20, control_period=period)
+            last = r.steps[-5:]
+            table[f"{name}|{label}"] = {
+                "status": r.status, "reason": r.reason, "steps": len(r.steps),
+                "last5_period_max_rel_error": max(abs(s["period"] - gait.period) / gait.period for s in last) if last else None,
+                "last5_length_max_rel_error": max(abs(s["length"] - gait.step_length) / gait.step_length for s in last) if last else None,
+                "peak_torque": r.peak_torque, "peak_friction_ratio": r.peak_friction_ratio, "wall_time_s": r.wall_time}
+            results[name] = r
+            r.save(out / "case_study_1" / f"{name}_{label}")
+            say(f"  {name:7s} {label:10s}: {r.status}, {len(r.steps)} steps")
+        figures[label] = robot_walk_figure(results, gait, out / "case_study_1" / f"walks_{label}.png",
+                                           f"{robot.name}, case study I ({label.replace('_', ' ')})")
+    say("[3/3] report")
+    summary = {"robot": robot.name, "gait": {"description": gait.description, "period": gait.period,
+                                             "step_length": gait.step_length, "delta2": hzd.delta2, "checks": checks},
+               "start": {"q0": q0.tolist(), "dq0": dq0.tolist()}, "case_study_1": table,
+               "seconds": time.perf_counter() - started}
+    write_text(out / "summary.json", json_text(summary, indent=1))
+    report = write_text(out / "report.md", _robot_report(summary, figures, out))
+    produced = [p for p in out.rglob("*") if p.is_file() and p.name != "manifest.json"]
+    write_manifest(out, produced, {"robot": robot.name, "gait": gait.description}, command="reproduce")
+    say(f"done in {time.perf_counter() - started:.0f} s: {report}")
+    return report
+
+
+def _robot_report(summary: dict, figures: dict, out: Path) -> str:
+    g = summary["gait"]
+    bad = [name for name, c in g["checks"].items() if not c["ok"]]
+    lines = [f"# bipedpbc on {summary['robot']}", "",
+             f"Gait: {g['description']} (T = {g['period']:g} s, S = {g['step_length']:g} m, "
+             f"delta^2 = {g['delta2']:.3f}); design checks: " + ("all pass." if not bad else f"FAIL: {', '.join(bad)}."), "",
+             "## Case study I: 20 steps from the off-orbit start", "",
+             "The start is the case studies' (docs/case_study_1.md) on this robot: the orbit state at theta+ with "
+             "the hips off by (0.02, -0.02) rad, every joint below them by 0.03 (stance) and 0.05 (swing) rad, "
+             "and 0.9 times the orbit's velocity. Each law has the registry's default gains.", "",
+             "| controller | control | outcome | steps | last 5 periods, max error | last 5 lengths, max error | peak torque [N m] |",
+             "|---|---|---|---|---|---|---|"]
+    for key, row in summary["case_study_1"].items():
+        name, label = key.split("|")
+        pe, le = row["last5_period_max_rel_error"], row["last5_length_max_rel_error"]
+        lines.append(f"| {name} | {label.replace('_', ' ')} | {row['status']} | {row['steps']} | "
+                     f"{'-' if pe is None else f'{100 * pe:.3f} %'} | {'-' if le is None else f'{100 * le:.3f} %'} | "
+                     f"{row['peak_torque']:.0f} |")
+    lines += ["", *[f"![{label}]({Path(p).relative_to(out)})" for label, p in figures.items()], "",
+              "As for RABBIT, the first control instants ask for torques far above the motors' limits and a "
+              "friction use above the cone: the rigid simulation has ideal actuators and does not enforce "
+              "friction unless asked (`simulate --mu`).", "",
+              "Not run on this robot: the uncertainty case study, the sweeps, real-robot conditions and MuJoCo, "
+              "which run on RABBIT's five-link Model.", ""]
+    return "\n".join(lines)
+

@@ -8,14 +8,15 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, List, Optional
+from typing import Any, Dict, List, Optional, Union, overload
 
 import numpy as np
 
 from . import _core
 from .files import json_text, write_manifest, write_text, write_with
-from ._core import (CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, DEFAULT_RATE, PBC_OMEGA, Controller, Gait,
-                    Model, SimulationOptions, Simulator, controller_gains, off_orbit_state, orbit_state, pbc_gains)
+from ._core import (CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, DEFAULT_RATE, PBC_OMEGA, Controller, Error, Gait,
+                    Model, RobotGait, RobotLaw, RobotModel, RobotSimulator, SimulationOptions, Simulator,
+                    controller_gains, gait_file_dof, off_orbit_state, orbit_state, pbc_gains)
 
 #: The built-in laws, in the registry's order: name, summary, gain names, what the tuning rate sets.
 REGISTRY: List[dict] = _core.controller_registry()
@@ -29,14 +30,57 @@ _DEFAULTS = SimulationOptions()
 _ACT, _SENSE = _DEFAULTS.actuators, _DEFAULTS.sensing
 
 __all__ = ["CASE_STUDY_Q_OFFSET", "CASE_STUDY_VELOCITY_SCALE", "CONTROLLERS", "DEFAULT_RATE", "Interrupted", "PBC_OMEGA",
-           "REGISTRY", "SimulationResult", "controller_gains", "make_controller", "off_orbit_state", "orbit_state", "pbc_gains",
-           "simulate"]
+           "REGISTRY", "RobotController", "SimulationResult", "controller_gains", "load_gait", "make_controller", "off_orbit_state",
+           "orbit_state", "pbc_gains", "simulate"]
 
 
-def make_controller(name: str, model: Model, gait: Gait, **gains) -> Controller:
+class RobotController:
+    """A law of the registry on any robot: a RobotLaw with the RobotGait it tracks, its gains by the
+    registry's rules (RABBIT's Model takes bp.Controller instead). `simulate` runs it on the
+    RobotSimulator."""
+
+    def __init__(self, name: str, model: RobotModel, gait: RobotGait, gains: Optional[dict] = None):
+        if not isinstance(model, RobotModel) or not isinstance(gait, RobotGait):
+            raise TypeError("RobotController: model must be a bp.RobotModel and gait a bp.RobotGait")
+        k1, k2 = _core.robot_gains(name, model, gait)  # an unknown name: the registry's error
+        names = next(spec["gains"] for spec in REGISTRY if spec["name"] == name)
+        given = dict(zip(names, (k1, k2)))
+        for key, value in (gains or {}).items():
+            if key not in given:
+                raise Error(f"controller {name} has no gain '{key}'; its gains are {', '.join(names)}")
+            v = np.asarray(value, dtype=float)
+            given[key] = v * np.eye(model.dof - 1) if v.ndim == 0 else v
+        self.name, self.model, self.gait, self.gains = name, model, gait, given
+        self.law = RobotLaw(model, name, gait.alpha, gait.theta_plus, gait.theta_minus, *given.values())
+
+    def compute(self, q, dq) -> dict:
+        """u, y, dy, lyapunov and lyapunov_rate at (q, dq)."""
+        return self.law.compute(q, dq)
+
+    def __repr__(self) -> str:
+        return f"RobotController({self.name!r}, {self.model.description.name!r})"
+
+
+@overload
+def make_controller(name: str, model: Model, gait: Gait, **gains: Any) -> Controller: ...
+@overload
+def make_controller(name: str, model: RobotModel, gait: RobotGait, **gains: Any) -> RobotController: ...
+
+
+def make_controller(name: str, model: Union[Model, RobotModel], gait: Union[Gait, RobotGait],
+                    **gains: Any) -> Union[Controller, RobotController]:
     """The law `name` (one of CONTROLLERS) with its default gains, each overridden by a keyword
-    (a scalar k means k I, or a 4 x 4 matrix): make_controller("ida-pbc", model, gait, R1=100)."""
+    (a scalar k means k I, or an (N-1) x (N-1) matrix): make_controller("ida-pbc", model, gait, R1=100).
+    On a RobotModel (any robot but RABBIT's Model) it is a RobotController."""
+    if isinstance(model, RobotModel):
+        return RobotController(name, model, gait, gains)
     return _core.make_controller(name, model, gait, gains)
+
+
+def load_gait(path) -> Union[Gait, RobotGait]:
+    """The gait file at path: a Gait for RABBIT's form ("parameters"), a RobotGait for one with a
+    robot description ("robot")."""
+    return RobotGait.load(path) if gait_file_dof(path) else Gait.load(path)
 
 
 @dataclass
@@ -102,7 +146,7 @@ class Interrupted(KeyboardInterrupt):
         self.result = result
 
 
-def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model] = None,
+def simulate(controller: Union[Controller, RobotController], q0=None, dq0=None, *, plant: Optional[Model] = None,
              steps: int = _DEFAULTS.steps, control_period: float = _DEFAULTS.control_period,
              rtol: float = _DEFAULTS.rtol, atol: float = _DEFAULTS.atol,
              enforce_friction: bool = _DEFAULTS.enforce_friction, friction: float = _DEFAULTS.friction,
@@ -143,8 +187,22 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
     the trajectory and steps up to there."""
     if simulator not in SIMULATORS:
         raise ValueError(f"simulator must be one of {', '.join(SIMULATORS)}, got {simulator!r}")
+    if isinstance(controller, RobotController):
+        extras = {k: v for k, v in (("simulator", simulator != "rigid"), ("stream", stream is not None),
+                                    ("restart_at_samples", restart_at_samples), ("torque_limit", torque_limit),
+                                    ("rate_limit", rate_limit), ("motor_time_constant", motor_time_constant),
+                                    ("encoder_resolution", encoder_resolution), ("noise_std", noise_std),
+                                    ("delay_samples", delay_samples), ("velocity", velocity != "exact"),
+                                    ("contact", contact is not None)) if v}
+        if extras:
+            raise ValueError(f"simulate: {', '.join(extras)} not available for {controller.model.description.name}: "
+                             "real-robot conditions, streaming and MuJoCo run RABBIT's five-link Model only")
+        return _simulate_robot(controller, q0, dq0, plant, steps=steps, control_period=control_period, rtol=rtol,
+                               atol=atol, enforce_friction=enforce_friction if mu is None else True,
+                               friction=friction if mu is None else mu, unilateral_contact=unilateral_contact,
+                               record=record, record_every=record_every)
     if not isinstance(controller, Controller):
-        raise TypeError(f"simulate: controller must be a bp.Controller, got {type(controller).__name__}")
+        raise TypeError(f"simulate: controller must be a bp.Controller or RobotController, got {type(controller).__name__}")
     for name, value in (("steps", steps), ("delay_samples", delay_samples), ("noise_seed", noise_seed),
                         ("record_every", record_every)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
@@ -224,6 +282,41 @@ def simulate(controller: Controller, q0=None, dq0=None, *, plant: Optional[Model
         peak_torque=sim.stats.peak_torque, peak_friction_ratio=sim.stats.peak_friction_ratio,
         saturated_fraction=sim.stats.saturated_fraction,
         settings=settings))
+
+
+def _simulate_robot(controller: RobotController, q0, dq0, plant: Optional[RobotModel], **kw) -> SimulationResult:
+    """simulate() on the RobotSimulator: the same result, without the real-robot conditions."""
+    gait = controller.gait
+    plant = plant or RobotModel(gait.robot)
+    if not isinstance(plant, RobotModel):
+        raise TypeError(f"simulate: the plant of a RobotController must be a bp.RobotModel, got {type(plant).__name__}")
+    if q0 is None or dq0 is None:
+        q_init, dq_init = off_orbit_state(plant, gait)
+        q0 = q_init if q0 is None else q0
+        dq0 = dq_init if dq0 is None else dq0
+    opt = SimulationOptions()
+    for key, value in kw.items():
+        setattr(opt, key, value)
+    settings = {"simulator": "rigid", "robot": plant.description.name, **kw,
+                "q0": np.asarray(q0, float).tolist(), "dq0": np.asarray(dq0, float).tolist()}
+    sim = RobotSimulator(plant, controller.law, gait, opt)
+    sim.reset(q0, dq0)
+    started = time.perf_counter()
+    sim.run()
+    wall = time.perf_counter() - started
+    tr = sim.take_trajectory()
+    records = [{
+        "index": s["index"], "t_start": s["t_start"], "t_impact": s["t_impact"], "period": s["period"],
+        "length": s["length"], "lyapunov_at_impact": s["lyapunov_after"], "lyapunov_before_impact": s["lyapunov_before"],
+        "impulse": s["impulse"].tolist(), "liftoff_velocity": s["liftoff_velocity"].tolist(),
+        "q_minus": s["q_minus"].tolist(), "dq_minus": s["dq_minus"].tolist(),
+    } for s in sim.steps]
+    return SimulationResult(
+        status=sim.outcome.name, reason=sim.reason, controller=controller.name,
+        t=tr["t"], q=tr["q"], dq=tr["dq"], u=tr["u"], step=tr["step"], lyapunov=tr["lyapunov"], hip_x=tr["hip_x"],
+        steps=records, solver_steps=sim.solver_steps, rhs_evaluations=sim.rhs_evaluations,
+        solver_restarts=sim.solver_restarts, wall_time=wall, peak_torque=sim.stats.peak_torque,
+        peak_friction_ratio=sim.stats.peak_friction_ratio, settings=settings)
 
 
 _STARTS: Dict[tuple, tuple] = {}

@@ -17,6 +17,7 @@ add_executable(bipedpbc_tests
   test_control_core.cpp
   test_math.cpp
   test_robot.cpp
+  test_robot_walk.cpp
 )
 # SUNDIALS directly too: test_ode compares the wrapper with a plain CVODE set-up.
 target_link_libraries(bipedpbc_tests PRIVATE bipedpbc::bipedpbc GTest::gtest_main SUNDIALS::cvode_static
@@ -33,7 +34,8 @@ gtest_discover_tests(bipedpbc_tests DISCOVERY_TIMEOUT ${BIPEDPBC_TEST_DISCOVERY_
                      PROPERTIES TIMEOUT ${BIPEDPBC_TEST_TIMEOUT})
 
 target_include_directories(bipedpbc_tests PRIVATE ${bipedpbc_SOURCE_DIR}/examples/embedded)  # rabbit_gait.h
-target_compile_definitions(bipedpbc_tests PRIVATE BIPEDPBC_ROBOTS_DIR="${bipedpbc_SOURCE_DIR}/python/bipedpbc/data/robots")
+target_compile_definitions(bipedpbc_tests PRIVATE BIPEDPBC_ROBOTS_DIR="${bipedpbc_SOURCE_DIR}/python/bipedpbc/data/robots"
+                                                   BIPEDPBC_DATA_DIR="${bipedpbc_SOURCE_DIR}/python/bipedpbc/data")
 
 # ---- the embedded core: its C API from a C program, and no forbidden symbol in its archive ----
 enable_language(C)

@@ -63,6 +63,18 @@ double error(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) {
   return (a - b).norm() / std::max(1.0, b.norm());
 }
 
+/// f() throws bipedpbc::Error with `words` in its message.
+template <class F>
+void expect_error_contains(F&& f, const std::string& words) {
+  try {
+    f();
+  } catch (const bipedpbc::Error& e) {
+    EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+    return;
+  }
+  ADD_FAILURE() << "no Error thrown; expected one saying: " << words;
+}
+
 /// The shipped gait, found from this header's path (CMake passes absolute source paths).
 inline std::string gait_path() {
   const std::string file = __FILE__;

@@ -203,9 +203,13 @@ def test_robot_flag_takes_a_shipped_name_or_a_description_file(tmp_path):
     assert json.loads((out / "summary.json").read_text())["status"] == "completed"
 
 
-def test_robot_flag_refuses_what_it_cannot_run():
-    r = run("simulate", "--robot", "seven_link", "--out", "unused", check=False)
-    assert r.returncode == 2 and "robot 'seven_link' has 7 links" in r.stderr
+def test_robot_flag_refuses_what_it_cannot_run(tmp_path):
+    r = run("draw", "--robot", "seven_link", "--out", str(tmp_path / "x.png"), check=False)
+    assert r.returncode == 2 and "robot 'seven_link' has 7 links: draw runs five-link robots only" in r.stderr
+    r = run("simulate", "--robot", "three_link", "--uncertainty", "0.2", "--out", str(tmp_path / "u"), check=False)
+    assert r.returncode == 2 and "--uncertainty: run RABBIT's five-link model only" in r.stderr
+    r = run("simulate", "--robot", "three_link", "--torque-limit", "150", "--out", str(tmp_path / "t"), check=False)
+    assert r.returncode == 2 and "torque_limit not available for three_link" in r.stderr
     r = run("design-gait", "--robot", "cassie", check=False)
     assert r.returncode == 2 and "unknown robot 'cassie'" in r.stderr
     r = run("info", "--robot", "rabbit", "--parameters", "p.json", check=False)
@@ -233,3 +237,37 @@ def test_design_gait_takes_the_robot_files_limits(monkeypatch):
         assert seen["spec"].max_torque == 80.0 and seen["spec"].friction == 0.5
         assert cli.main(["design-gait", "--robot", str(robot), "--max-torque", "120", "--out", "x"]) == 1
         assert seen["spec"].max_torque == 120.0
+
+
+@pytest.mark.parametrize("robot", ["three_link", "seven_link"])
+def test_simulate_and_reproduce_walk_other_robots(tmp_path, robot):
+    out = tmp_path / "walk"
+    r = run("simulate", "--robot", robot, "--controller", "io-lin", "--steps", "3", "--out", str(out))
+    assert "io-lin: completed; 3 steps" in r.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "completed" and summary["settings"]["robot"] == robot
+    assert (out / "walk.png").stat().st_size > 0
+    rep = tmp_path / "rep"
+    run("reproduce", "--robot", robot, "--out", str(rep))
+    text = (rep / "report.md").read_text()
+    assert f"# bipedpbc on {robot}" in text and "design checks: all pass" in text
+    assert json.loads((rep / "manifest.json").read_text())["command"] == "reproduce"
+    rows = json.loads((rep / "summary.json").read_text())["case_study_1"]
+    assert all(rows[f"{c}|hold_1ms"]["status"] == "completed" for c in ("ida-pbc", "pbc", "io-lin"))
+
+
+def test_design_gait_for_another_robot_takes_each_joints_limit(monkeypatch):
+    from bipedpbc import cli, gait_design
+    seen = {}
+
+    def fake_design(model, spec, max_iter):
+        seen["model"], seen["spec"] = model, spec
+        raise gait_design.GaitDesignError("stopped by the test")
+
+    monkeypatch.setattr(gait_design, "design_gait", fake_design)
+    assert cli.main(["design-gait", "--robot", "seven_link", "--max-delta2", "0.7", "--out", "x"]) == 1
+    assert isinstance(seen["model"], bp.RobotModel) and seen["model"].dof == 7
+    assert seen["spec"].torque_limits == (150.0, 150.0, 150.0, 150.0, 50.0, 50.0) and seen["spec"].max_delta2 == 0.7
+    assert cli.main(["design-gait", "--robot", "seven_link", "--max-torque", "90", "--out", "x"]) == 1
+    assert seen["spec"].torque_limits is None and seen["spec"].max_torque == 90.0
+

@@ -122,8 +122,10 @@ def test_model_from_file_gives_rabbits_model_for_five_links():
 
 def test_gait_default_by_robot_name():
     assert bp.Gait.default("rabbit").period == bp.Gait.default().period
-    with pytest.raises(bp.Error, match="no gait is shipped for 'seven_link'"):
-        bp.Gait.default("seven_link")
+    assert isinstance(bp.Gait.default("rabbit"), bp.Gait)
+    for name in ("three_link", "seven_link"):
+        gait = bp.Gait.default(name)
+        assert isinstance(gait, bp.RobotGait) and gait.robot.name == name and gait.dof == gait.robot.dof
     with pytest.raises(bp.Error, match="unknown robot 'cassie'"):
         bp.Gait.default("cassie")
 

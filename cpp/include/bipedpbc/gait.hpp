@@ -38,10 +38,28 @@ struct Gait : VirtualConstraints {
 
 /// A point of the zero-dynamics manifold {q_a = h_d(theta(q))}: the configuration with
 /// theta(q) = theta, and its first and second derivatives with respect to theta.
-struct ManifoldPoint {
-  VecQ q, dq, ddq;
+template <int N>
+struct BasicManifoldPoint {
+  VecN<N> q, dq, ddq;
 };
-ManifoldPoint manifold_point(const Model& model, const Gait& gait, double theta) noexcept;
+using ManifoldPoint = BasicManifoldPoint<kDof>;
+
+/// The manifold point at theta of the constraints `c` on `model` (Model or RobotModel<N>).
+template <class M, class C>
+BasicManifoldPoint<M::kDof> manifold_point(const M& model, const C& c, double theta) noexcept {
+  constexpr int R = M::kDof - 1;  // the torso angle q[R] is not actuated
+  VecN<R> hd, dhd, ddhd;
+  c.desired(theta, hd, dhd, ddhd);
+  BasicManifoldPoint<M::kDof> m;
+  m.q << hd, 0.0;
+  m.q[R] = theta - model.theta(m.q);  // theta = q_torso + beta(q_a)
+  const VecN<M::kDof> grad = model.theta_gradient(m.q);
+  // theta(q(theta)) = theta: grad . dq = 1 and grad . ddq + dq' Hess dq = 0, d theta/dq_torso = 1.
+  m.dq << dhd, 1.0 - grad.template head<R>().dot(dhd);
+  m.ddq << ddhd, 0.0;
+  m.ddq[R] = -grad.template head<R>().dot(ddhd) - model.theta_curvature(m.q, m.dq);
+  return m;
+}
 
 /// The hybrid-invariant gait with free coefficients alpha_2..alpha_6: the pre-impact
 /// configuration q- = (alpha_6, q5-) has the swing foot on the ground ahead of the stance foot;

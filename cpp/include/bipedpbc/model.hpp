@@ -47,6 +47,8 @@ using ModelTerms = BasicModelTerms<kDof>;
 
 class Model {
  public:
+  static constexpr int kDof = bipedpbc::kDof;  // as RobotModel<N>'s, for code written for both
+  using Impact = ImpactResult;
   /// RABBIT.
   Model() noexcept { setup(Parameters::rabbit()); }
   /// Validates the parameters (throws Error naming the bad field; full library).

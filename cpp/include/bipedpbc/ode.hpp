@@ -2,7 +2,7 @@
 // A thin RAII wrapper of SUNDIALS CVODE for x' = f(t, x) with optional root functions g(t, x).
 // Everything is allocated at construction; with the Adams method reset() and advance() allocate
 // nothing (BDF's difference-quotient Jacobian makes CVODE clone vectors during a step). Neither
-// throws: they report CVODE's outcome as a Status plus its raw flag. At most 8 root functions.
+// throws: they report CVODE's outcome as a Status plus its raw flag. At most kMaxRoots root functions.
 #include "bipedpbc/errors.hpp"
 
 namespace bipedpbc {
@@ -26,6 +26,9 @@ struct OdeOptions {
   double max_step = 0.0;           ///< 0: no limit
   int max_order = 0;               ///< 0: CVODE's default (12 for Adams, 5 for BDF)
 };
+
+/// Root functions an OdeSolver takes at the most (a seven-link robot's simulator has 10).
+inline constexpr int kMaxRoots = 16;
 
 class OdeSolver {
  public:
@@ -51,7 +54,7 @@ class OdeSolver {
     int flag = 0;          ///< CVODE's return flag (0 success, 2 root found, < 0 failure)
     double t = 0.0;        ///< time reached
     bool root = false;     ///< stopped at a root of g
-    int roots_found[8] = {0};  ///< CVodeGetRootInfo for the first 8 root functions
+    int roots_found[kMaxRoots] = {0};  ///< CVodeGetRootInfo
   };
   /// Integrates towards t_out without stepping past t_stop (>= t_out; default t_out); x receives
   /// the state at the time reached, interpolated when CVODE stepped beyond t_out. A stop time

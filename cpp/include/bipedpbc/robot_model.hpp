@@ -61,6 +61,10 @@ class RobotModel {
   /// Angle from the upward vertical to the line stance foot -> hip, positive with the hip ahead.
   double theta(const Vec& q) const noexcept;
   Vec theta_gradient(const Vec& q) const noexcept;
+  /// v' (d^2 theta/dq^2) v, as Model::theta_curvature.
+  double theta_curvature(const Vec& q, const Vec& v) const noexcept {
+    return terms(q, v, TermNeeds::kTheta).theta_curvature;
+  }
 
   // ---- dynamics --------------------------------------------------------------------------
   Mat mass_matrix(const Vec& q) const noexcept;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "bipedpbc/controllers.hpp"
+#include "bipedpbc/robot_gait.hpp"
 #include "bipedpbc/zero_dynamics.hpp"
 
 namespace bipedpbc {
@@ -29,6 +30,20 @@ inline constexpr double kPbcOmega = kDefaultRate;
 /// matrix at the gait's mid-step configuration q(theta), theta = (theta+ + theta-)/2, of the
 /// robot the gait was designed for (gait.parameters). Throws Error for an invalid gait.
 MatU mid_step_reduced_inertia(const Gait& gait);
+/// The same on any biped: of `model` (Model or RobotModel<N>) at `gait`'s mid-step.
+template <class M, class G>
+MatN<M::kDof - 1> mid_step_reduced_inertia(const M& model, const G& gait) {
+  constexpr int R = M::kDof - 1, u = R;  // the torso angle is the unactuated coordinate
+  const VecN<M::kDof> q = manifold_point(model, gait, 0.5 * (gait.theta_plus + gait.theta_minus)).q;
+  const MatN<M::kDof> Mq = model.mass_matrix(q);
+  MatN<R> reduced;
+  for (int i = 0; i < R; ++i)
+    for (int j = 0; j < R; ++j) reduced(i, j) = Mq(i, j) - Mq(i, u) * Mq(u, j) / Mq(u, u);
+  MatN<R> sym;
+  for (int i = 0; i < R; ++i)
+    for (int j = 0; j < R; ++j) sym(i, j) = 0.5 * (reduced(i, j) + reduced(j, i));
+  return sym;
+}
 
 struct PdGains {
   MatU Kp, Kd;
@@ -64,6 +79,16 @@ Gains controller_gains(const std::string& name, const Gait& gait, double rate = 
 std::unique_ptr<Controller> make_controller(const std::string& name, const Model& model, const Gait& gait,
                                             const Gains& gains = {});
 
+/// The default gains of the registry's law `name` on any biped (RobotLaw<N>'s gain1, gain2), by
+/// the rules of its rate_doc at tuning rate `rate`. Throws Error for an unknown law or bad rate.
+template <int N>
+struct RobotGains {
+  MatN<N - 1> gain1, gain2;
+};
+template <int N>
+RobotGains<N> robot_gains(const std::string& name, const RobotModel<N>& model, const RobotGait<N>& gait,
+                          double rate = kDefaultRate);
+
 // ---- the start of the case studies -----------------------------------------------------------
 
 /// The documented off-orbit start (docs/case_study_1.md): right after an impact at theta+, the
@@ -81,5 +106,25 @@ State orbit_state(const Model& model, const Gait& gait, double theta);
 State off_orbit_state(const Model& model, const Gait& gait,
                       const VecU& q_offset = Eigen::Map<const VecU>(kCaseStudyQOffset),
                       double velocity_scale = kCaseStudyVelocityScale);
+
+/// The case studies' start on any biped: the hips off by (0.02, -0.02) rad as RABBIT's, every
+/// joint below them by 0.03 (stance) and 0.05 (swing) as RABBIT's knees, the velocity scaled by
+/// kCaseStudyVelocityScale.
+template <int N>
+VecN<N - 1> case_study_offset() noexcept {
+  VecN<N - 1> d;
+  for (int i = 0; i < N - 1; ++i) d[i] = i < 2 ? kCaseStudyQOffset[i] : kCaseStudyQOffset[2 + i % 2];
+  return d;
+}
+template <int N>
+struct RobotState {
+  VecN<N> q, dq;
+};
+template <int N>
+RobotState<N> robot_orbit_state(const RobotModel<N>& model, const RobotGait<N>& gait, double theta);
+template <int N>
+RobotState<N> robot_off_orbit_state(const RobotModel<N>& model, const RobotGait<N>& gait,
+                                    const VecN<N - 1>& q_offset = case_study_offset<N>(),
+                                    double velocity_scale = kCaseStudyVelocityScale);
 
 }  // namespace bipedpbc

@@ -64,7 +64,8 @@ struct RunStats {
 enum class Outcome { kRunning, kCompleted, kFell, kInvalidImpact, kSolverFailure };
 const char* to_string(Outcome o) noexcept;
 
-struct StepRecord {
+template <int N>
+struct BasicStepRecord {
   int index = 0;              ///< step number, 0 for the first
   double t_start = 0, t_impact = 0;
   double period = 0;          ///< t_impact - t_start
@@ -73,20 +74,32 @@ struct StepRecord {
   double lyapunov_after = 0;  ///< ... right after the impact and relabelling
   Vec2 impulse = Vec2::Zero();
   Vec2 liftoff_velocity = Vec2::Zero();
-  VecQ q_minus = VecQ::Zero(), dq_minus = VecQ::Zero();
-  VecQ q_plus = VecQ::Zero(), dq_plus = VecQ::Zero();
+  VecN<N> q_minus = VecN<N>::Zero(), dq_minus = VecN<N>::Zero();
+  VecN<N> q_plus = VecN<N>::Zero(), dq_plus = VecN<N>::Zero();
 };
+using StepRecord = BasicStepRecord<kDof>;
 
 /// Samples at every control instant and at both sides of every impact (q, dq in the labelling of
 /// the step they belong to).
-struct Trajectory {
+template <int N>
+struct BasicTrajectory {
   std::vector<double> t;
-  std::vector<VecQ> q, dq;
-  std::vector<VecU> u;
+  std::vector<VecN<N>> q, dq;
+  std::vector<VecN<N - 1>> u;
   std::vector<int> step;
   std::vector<double> lyapunov;
   std::vector<double> hip_x;  ///< world x of the hip (the stance foot advances at each impact)
 };
+using Trajectory = BasicTrajectory<kDof>;
+
+namespace detail {
+/// The reason an impact cannot happen ("" if it can): a normal impulse that would pull, an old
+/// stance foot that would not lift off, an impulse outside the friction cone (if enforced).
+std::string impact_problem(const Vec2& impulse, const Vec2& liftoff_velocity, const SimulationOptions& opt, int step);
+/// The reason the stance foot's force F (tangential, normal) at time t ends the run ("" if it
+/// does not): pulling on the ground (if unilateral), slipping (if friction is enforced).
+std::string contact_problem(const Vec2& F, const SimulationOptions& opt, double t);
+}  // namespace detail
 
 class Simulator {
  public:

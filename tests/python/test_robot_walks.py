@@ -1,0 +1,123 @@
+"""Gaits and walks of the robots other than RABBIT: the shipped gaits meet their design, the zero
+dynamics agree with the simulator, and every controller walks each robot 20 steps from the
+documented off-orbit start (the C++ suite checks RobotSimulator<5> against RABBIT's Simulator)."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import bipedpbc as bp
+from bipedpbc.gait_design import design_gait, evaluate, spec_of, verify_gait
+
+OTHERS = ("three_link", "seven_link")
+THREE = ("ida-pbc", "pbc", "io-lin")  # the paper's controllers; pd is the baseline
+
+
+@pytest.fixture(scope="module", params=OTHERS)
+def shipped(request):
+    gait = bp.Gait.default(request.param)
+    return bp.RobotModel(gait.robot), gait
+
+
+def test_shipped_gaits_meet_their_design(shipped):
+    model, gait = shipped
+    spec = spec_of(gait)
+    assert spec.period == pytest.approx(gait.period, abs=1e-6) and spec.step_length == pytest.approx(gait.step_length, abs=1e-6)
+    assert spec.torque_limits == tuple(gait.robot.torque_limits)  # design-gait --robot: each joint's limit
+    checks = verify_gait(model, gait, spec)
+    assert all(c["ok"] for c in checks.values()), {k: c for k, c in checks.items() if not c["ok"]}
+    gait.check_against(model)
+    a = bp.RobotZeroDynamics(model, gait).analysis
+    assert a.periodic and 0 < a.delta2 <= spec.max_delta2 + 1e-9 and a.invariance_error < 1e-12
+
+
+def test_rigid_legs_scuff_and_jointed_legs_clear(shipped):
+    model, gait = shipped
+    foot_z = bp.RobotZeroDynamics(model, gait).sample(201)["swing_foot"][1:-1, 1]
+    if gait.robot.name == "three_link":
+        assert foot_z.min() < -0.01  # through the ground mid-step: ignored, as in Grizzle et al. (2001)
+    else:
+        assert foot_z.min() > 0
+
+
+def test_zero_dynamics_period_is_the_simulated_one(shipped):
+    # On the orbit the closed loop stays on the zero dynamics: CVODE's steps against the quadrature.
+    model, gait = shipped
+    a = bp.RobotZeroDynamics(model, gait).analysis
+    r = bp.simulate(bp.make_controller("io-lin", model, gait), *bp.orbit_state(model, gait), steps=3,
+                    control_period=0.0)
+    assert r.status == "completed"
+    for s in r.steps:
+        assert abs(s["period"] - a.period) < 1e-6 and abs(s["length"] - a.step_length) < 1e-8
+
+
+@pytest.mark.parametrize("control_period", [1e-3, 0.0])
+def test_every_controller_walks_20_steps_from_the_off_orbit_start(shipped, control_period):
+    model, gait = shipped
+    q0, dq0 = bp.off_orbit_state(model, gait)
+    on = bp.orbit_state(model, gait)
+    np.testing.assert_allclose(q0[:-1] - on[0][:-1], [0.02, -0.02, 0.03, 0.05, 0.03, 0.05][:model.dof - 1], atol=1e-12)
+    np.testing.assert_allclose(dq0, 0.9 * on[1], rtol=1e-12)
+    for name in THREE:
+        r = bp.simulate(bp.make_controller(name, model, gait), q0, dq0, steps=20, control_period=control_period)
+        assert r.status == "completed" and len(r.steps) == 20, (name, r.reason)
+        for s in r.steps[-5:]:
+            assert abs(s["period"] - gait.period) < 5e-3 * gait.period, (name, s["index"])
+            assert abs(s["length"] - gait.step_length) < 5e-3 * gait.step_length, (name, s["index"])
+        assert r.q.shape == (len(r.t), model.dof) and r.u.shape == (len(r.t), model.dof - 1)
+
+
+def test_robot_controller_gains_and_refusals():
+    gait = bp.Gait.default("three_link")
+    model = bp.RobotModel(gait.robot)
+    c = bp.make_controller("ida-pbc", model, gait, R1=50)
+    assert isinstance(c, bp.RobotController)
+    np.testing.assert_array_equal(c.gains["R1"], 50 * np.eye(2))
+    np.testing.assert_array_equal(c.gains["R2"], 200 * np.eye(2))
+    with pytest.raises(bp.Error, match="controller pbc has no gain 'R1'; its gains are Kp, Kd"):
+        bp.make_controller("pbc", model, gait, R1=1)
+    with pytest.raises(bp.Error, match="unknown controller 'lqr'"):
+        bp.make_controller("lqr", model, gait)
+    with pytest.raises(ValueError, match="torque_limit, noise_std not available for three_link"):
+        bp.simulate(c, torque_limit=150.0, noise_std=1e-3)
+    with pytest.raises(bp.Error, match="the gait is for a robot with 3 coordinates, the model has 7"):
+        bp.RobotZeroDynamics(bp.RobotModel.from_file(bp.robots()["seven_link"]), gait)
+    slow = bp.simulate(c, bp.off_orbit_state(model, gait)[0], 0.2 * bp.off_orbit_state(model, gait)[1])
+    assert slow.status == "fell" and slow.reason
+
+
+def test_robot_gait_files(tmp_path):
+    gait = bp.Gait.default("seven_link")
+    gait.save(tmp_path / "g.json")
+    again = bp.load_gait(tmp_path / "g.json")
+    assert isinstance(again, bp.RobotGait) and again.to_json() == gait.to_json()
+    assert isinstance(bp.load_gait(_rabbit_file(tmp_path)), bp.Gait)
+    doc = json.loads(gait.to_json())
+    doc["alpha"] = doc["alpha"][:4]
+    (tmp_path / "bad.json").write_text(json.dumps(doc))
+    with pytest.raises(bp.Error, match=r'"alpha" must be a 6 x 7 array'):
+        bp.RobotGait.load(tmp_path / "bad.json")
+    with pytest.raises(bp.Error, match="load it as a RobotGait"):
+        bp.Gait.load(tmp_path / "g.json")
+    with pytest.raises(ValueError, match=r"alpha must have shape \(6, 7\)"):
+        gait.alpha = np.zeros((4, 7))
+
+
+def _rabbit_file(tmp_path):
+    path = tmp_path / "rabbit_gait.json"
+    bp.Gait.default().save(path)
+    return path
+
+
+def test_design_gait_reproduces_the_shipped_three_link_gait():
+    shipped = bp.Gait.default("three_link")
+    model = bp.RobotModel(shipped.robot)
+    spec = spec_of(shipped)
+    gait = design_gait(model, spec, progress=lambda s: None)
+    assert isinstance(gait, bp.RobotGait)
+    np.testing.assert_allclose(gait.alpha, shipped.alpha, atol=1e-6)
+    assert abs(gait.period - spec.period) < 1e-6 and abs(gait.step_length - spec.step_length) < 1e-6
+    assert evaluate(model, np.asarray(gait.alpha)[:, 2:], spec).cost == pytest.approx(
+        json.loads(shipped.design_json)["result"]["cost"], rel=1e-6)
