@@ -8,9 +8,11 @@
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <iterator>
 
 namespace bipedpbc {
 
@@ -202,7 +204,10 @@ Status OdeSolver::set_root_direction(const int* directions) noexcept {
 }
 
 Status OdeSolver::advance(double t_out, double* x, double t_stop, Result& r) noexcept {
-  r = Result{};
+  // Reset what an earlier root return left (field by field: a whole-struct copy costs a memcpy
+  // per call on the simulator's path).
+  if (r.root) std::fill(std::begin(r.roots_found), std::end(r.roots_found), 0);
+  r.root = false;
   N_Vector y = static_cast<N_Vector>(y_);
   CVodeSetStopTime(mem_, t_stop > t_out ? t_stop : t_out);
   realtype t = 0.0;
@@ -212,9 +217,7 @@ Status OdeSolver::advance(double t_out, double* x, double t_stop, Result& r) noe
   if (r.flag < 0) return Status::kSolverFailure;
   if (r.flag == CV_ROOT_RETURN) {
     r.root = true;
-    int info[kMaxRoots] = {0};
-    CVodeGetRootInfo(mem_, info);
-    for (int i = 0; i < kMaxRoots; ++i) r.roots_found[i] = info[i];
+    CVodeGetRootInfo(mem_, r.roots_found);  // n_roots_ <= kMaxRoots entries
   }
   return Status::kOk;
 }

@@ -150,7 +150,7 @@ bool RobotSimulator<N>::check_contact() noexcept {
   }
   const Vec2 F = plant_.stance_force(q_, dq_, ddq);
   if (F.y() > 0) stats_.peak_friction_ratio = std::max(stats_.peak_friction_ratio, std::abs(F.x()) / F.y());
-  std::string why = detail::contact_problem(F, opt_, t_);
+  std::string why = detail::contact_admissible(F, opt_) ? std::string() : detail::contact_problem(F, opt_, t_);
   if (why.empty() && t_ - t_step_start_ > opt_.max_step_factor * nominal_period_) {
     char buf[160];
     std::snprintf(buf, sizeof buf, "step %d lasted longer than %.3g s (%.3g x the gait period)", steps_completed(),

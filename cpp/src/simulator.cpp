@@ -276,15 +276,11 @@ namespace detail {
 
 std::string contact_problem(const Vec2& F, const SimulationOptions& opt, double t) {
   char buf[160];
-  if (opt.unilateral_contact && F.y() < 0) {
+  if (opt.unilateral_contact && F.y() < 0)
     std::snprintf(buf, sizeof buf, "stance foot would need to pull on the ground (F_n = %.3g N at t = %.4f s)", F.y(), t);
-    return buf;
-  }
-  if (opt.enforce_friction && std::abs(F.x()) > opt.friction * F.y()) {
+  else
     std::snprintf(buf, sizeof buf, "stance foot would slip (|F_t|/F_n = %.3g > mu at t = %.4f s)", std::abs(F.x()) / F.y(), t);
-    return buf;
-  }
-  return {};
+  return buf;
 }
 
 std::string impact_problem(const Vec2& impulse, const Vec2& liftoff, const SimulationOptions& opt, int step) {
@@ -310,9 +306,8 @@ std::string impact_problem(const Vec2& impulse, const Vec2& liftoff, const Simul
 
 bool Simulator::contact_admissible(const Vec2& F) noexcept {
   if (F.y() > 0) stats_.peak_friction_ratio = std::max(stats_.peak_friction_ratio, std::abs(F.x()) / F.y());
-  std::string why = detail::contact_problem(F, opt_, t_);  // empty (no allocation) when admissible
-  if (!why.empty()) {
-    end(Outcome::kFell, std::move(why));
+  if (!detail::contact_admissible(F, opt_)) {
+    end(Outcome::kFell, detail::contact_problem(F, opt_, t_));
     return false;
   }
   if (t_ - t_step_start_ > opt_.max_step_factor * nominal_period_) {

@@ -54,7 +54,7 @@ class OdeSolver {
     int flag = 0;          ///< CVODE's return flag (0 success, 2 root found, < 0 failure)
     double t = 0.0;        ///< time reached
     bool root = false;     ///< stopped at a root of g
-    int roots_found[kMaxRoots] = {0};  ///< CVodeGetRootInfo
+    int roots_found[kMaxRoots] = {0};  ///< CVodeGetRootInfo when root (all 0 otherwise)
   };
   /// Integrates towards t_out without stepping past t_stop (>= t_out; default t_out); x receives
   /// the state at the time reached, interpolated when CVODE stepped beyond t_out. A stop time

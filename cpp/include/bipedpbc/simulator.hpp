@@ -96,8 +96,12 @@ namespace detail {
 /// The reason an impact cannot happen ("" if it can): a normal impulse that would pull, an old
 /// stance foot that would not lift off, an impulse outside the friction cone (if enforced).
 std::string impact_problem(const Vec2& impulse, const Vec2& liftoff_velocity, const SimulationOptions& opt, int step);
-/// The reason the stance foot's force F (tangential, normal) at time t ends the run ("" if it
-/// does not): pulling on the ground (if unilateral), slipping (if friction is enforced).
+/// Whether the stance foot's force F (tangential, normal) is admissible: no pulling on the ground
+/// (if unilateral), no slipping (if friction is enforced).
+inline bool contact_admissible(const Vec2& F, const SimulationOptions& opt) noexcept {
+  return !(opt.unilateral_contact && F.y() < 0) && !(opt.enforce_friction && std::abs(F.x()) > opt.friction * F.y());
+}
+/// Why a force that is not contact_admissible at time t ends the run, in words.
 std::string contact_problem(const Vec2& F, const SimulationOptions& opt, double t);
 }  // namespace detail
 
