@@ -10,6 +10,10 @@
 // control instants), for restart_at_samples (CVodeReInit at every instant), and for continuous
 // control.
 //
+// Then the other shipped robots on RobotSimulator<N> (robot_simulator.hpp), and RABBIT's
+// description on RobotSimulator<5> beside Simulator with restart_at_samples, the same closed loop:
+// the 20-step IDA-PBC walk from the case studies' start, 1 ms hold, and RobotLaw<N>'s control step.
+//
 // CPU time (the thread's) is given beside wall time: the machine may be shared.
 // --walk-only times the default walk alone (for a profiler: valgrind --tool=callgrind).
 //
@@ -111,6 +115,51 @@ SimResult time_simulation(const char* name, const Model& plant, const Controller
   s.rhs_per_interval = static_cast<double>(rhs) / intervals;
   s.outcome = sim.reason();
   return s;
+}
+
+// The 20-step IDA-PBC walk of the robot of `gait_file` on RobotSimulator<N> and its control step.
+template <int N>
+void time_robot(const std::string& gait_file, int runs, const char* label) {
+  const RobotGait<N> gait = RobotGait<N>::load(gait_file);
+  const RobotModel<N> model(gait.robot);
+  const RobotGains<N> k = robot_gains<N>("ida-pbc", model, gait);
+  const RobotLaw<N> law(model, gait, "ida-pbc", k.gain1, k.gain2);
+  const RobotState<N> x = robot_off_orbit_state<N>(model, gait);
+  SimulationOptions opt;
+  opt.record = false;
+  RobotSimulator<N> sim(model, law, gait, opt);
+  std::vector<double> ms, cpu_ms;
+  for (int r = 0; r < runs; ++r) {
+    sim.reset(x.q, x.dq);
+    const auto t0 = Clock::now();
+    const double c0 = thread_cpu_seconds();
+    sim.run();
+    cpu_ms.push_back((thread_cpu_seconds() - c0) * 1e3);
+    ms.push_back(seconds_since(t0) * 1e3);
+  }
+  // The control step over states of the walk's first step (a ring of 64 on the orbit's path).
+  const RobotZeroDynamics<N> zd(model, gait);
+  std::vector<VecN<N>> q, dq;
+  for (const auto& s : zd.sample(64)) {
+    q.push_back(s.q + 0.01 * VecN<N>::Ones());
+    dq.push_back(s.dq);
+  }
+  typename RobotLaw<N>::Output out;
+  long reps = 64;
+  auto batch = [&](long n) {
+    double acc = 0;
+    const auto t0 = Clock::now();
+    for (long i = 0; i < n; ++i) {
+      law.compute(q[i % 64], dq[i % 64], out);
+      acc += out.u[0];
+    }
+    g_sink = g_sink + acc;
+    return seconds_since(t0);
+  };
+  while (batch(reps) < 2e-3) reps *= 2;
+  std::vector<double> ns;
+  for (int b = 0; b < 51; ++b) ns.push_back(batch(reps) * 1e9 / static_cast<double>(reps));
+  std::printf("%-34s %10.2f %10.2f %10.0f  %s\n", label, median(ms), median(cpu_ms), median(ns), sim.reason().c_str());
 }
 
 }  // namespace
@@ -218,6 +267,25 @@ int main(int argc, char** argv) {
   const double extra = sims[4].median_ms / sims[3].median_ms - 1.0;
   std::printf("real-robot conditions: %+.1f %% against the ideal walk from the orbit (target <= +10 %%): %s\n",
               100 * extra, extra <= 0.10 ? "ok" : "MISS");
+
+  const std::string data = gait_file.substr(0, gait_file.find_last_of('/') + 1);
+  std::printf("\nAny robot: RobotSimulator<N>, IDA-PBC, 1 ms hold (restarted at every instant), %d runs\n", runs);
+  std::printf("%-34s %10s %10s %10s\n", "robot", "median ms", "CPU ms", "law ns");
+  try {
+    RobotGait<5> rabbit;
+    static_cast<BasicVirtualConstraints<5>&>(rabbit) = gait;
+    rabbit.period = gait.period;
+    rabbit.step_length = gait.step_length;
+    rabbit.robot = RobotDescription::from_parameters(gait.parameters);
+    const std::string rabbit_file = "/tmp/bench_simulation_rabbit_gait.json";
+    rabbit.save(rabbit_file);
+    time_robot<5>(rabbit_file, runs, "rabbit (RobotModel<5>)");
+    time_robot<3>(data + "three_link_T0.6_S0.6.json", runs, "three_link");
+    time_robot<7>(data + "seven_link_T0.5_S0.4.json", runs, "seven_link");
+  } catch (const Error& e) {
+    std::fprintf(stderr, "bench_simulation: the other robots: %s\n", e.what());
+    return 1;
+  }
 
   if (!json.empty()) {
     std::ofstream out(json);
