@@ -33,11 +33,12 @@ void read_fields(const json& j, int rows, const char* robot_key, G& g) {
   }
   const bool has_parameters = j.contains("parameters"), has_robot = j.contains("robot");
   if (has_parameters && has_robot) throw Error("gait file: give \"parameters\" or \"robot\", not both");
+  const bool other_kind = robot_key == std::string("parameters") ? has_robot : has_parameters;
   if (!j.contains(robot_key) || !j[robot_key].is_object())
     throw Error(std::string("gait file: \"") + robot_key + "\" (the robot model) must be an object" +
-                (has_parameters || has_robot ? std::string(" (this file gives \"") + (has_robot ? "robot" : "parameters") +
-                                                   "\": " + (has_robot ? "load it as a RobotGait" : "load it as a Gait") + ")"
-                                             : std::string()));
+                (other_kind ? std::string(" (this file gives \"") + (has_robot ? "robot\": load it as a RobotGait)"
+                                                                                : "parameters\": load it as a Gait)")
+                            : std::string()));
   const std::string shape = std::to_string(rows) + " x 7 array (rows: the actuated joints, columns alpha_0..alpha_6)";
   if (!j.contains("alpha") || !j["alpha"].is_array() || static_cast<int>(j["alpha"].size()) != rows)
     throw Error("gait file: \"alpha\" must be a " + shape);
@@ -239,12 +240,14 @@ int gait_file_dof(const std::string& text) {
   return detail::read_document("gait file", [&] {
     const json j = detail::parse_document(text, "gait file", kFormat, kFormatVersion);
     if (j.contains("robot") && j["robot"].is_object()) return RobotDescription::from_json(j["robot"].dump()).dof();
-    return 0;
+    if (j.contains("parameters") && !j.contains("robot")) return 0;
+    throw Error("gait file: the robot is missing: give \"robot\" (a robot description object) or \"parameters\" "
+                "(RABBIT's form)");
   });
 }
 
-std::string read_gait_file(const std::string& path) {
-  return detail::parse_file(path, "gait file", [](const std::string& text) { return text; });
+int gait_file_dof_at(const std::string& path) {
+  return detail::parse_file(path, "gait file", [](const std::string& text) { return gait_file_dof(text); });
 }
 
 template struct RobotGait<3>;

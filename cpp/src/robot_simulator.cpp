@@ -62,6 +62,7 @@ RobotSimulator<N>::RobotSimulator(const RobotModel<N>& plant, const RobotLaw<N>&
   } catch (const Error& e) {
     throw Error(std::string("simulation: the gait does not fit the plant: ") + e.what());
   }
+  detail::check_record_size(opt_, nominal_period_, detail::kRecordBytesPerSample<N>);
   const std::vector<std::string> names = plant.description().point_names();
   for (int i = 0; i < kBody; ++i) body_names_.push_back(names[1 + i]);
   int falling[kRoots];
@@ -88,6 +89,12 @@ void RobotSimulator<N>::reset(const Vec& q0, const Vec& dq0) {
   steps_.clear();
   stats_ = RunStats{};
   traj_ = BasicTrajectory<N>{};
+  if (opt_.record) {
+    const std::size_t n = detail::record_capacity(opt_, nominal_period_);
+    traj_.t.reserve(n); traj_.q.reserve(n); traj_.dq.reserve(n); traj_.u.reserve(n);
+    traj_.step.reserve(n); traj_.lyapunov.reserve(n); traj_.hip_x.reserve(n);
+  }
+  restart_ = true;
   if (sample_control()) record(lyapunov_);
 }
 
@@ -182,7 +189,7 @@ void RobotSimulator<N>::handle_root(const int* which) noexcept {
   }
   if (which[0] == 0) return;
   const double x = plant_.swing_foot(q_).x();
-  if (x < scuff_length_) return;  // rigid legs: the swing foot passes through the ground mid-step
+  if (scuff_length_ > 0 && x < scuff_length_) return;  // rigid legs pass through the ground mid-step
   if (x <= 0.0) {
     std::snprintf(buf, sizeof buf, "swing foot hit the ground behind the stance foot at t = %.4f s in step %d", t_,
                   steps_completed());
@@ -232,12 +239,11 @@ void RobotSimulator<N>::apply_impact() noexcept {
 }
 
 template <int N>
-Outcome RobotSimulator<N>::run() noexcept {
+Outcome RobotSimulator<N>::advance_to(double t_target) noexcept {
   const double period = continuous() ? opt_.output_period : opt_.control_period;
   double x[2 * N];
-  bool restart = true;
-  while (outcome_ == Outcome::kRunning) {
-    if (restart) {  // the start, an impact, a new torque: the state or the right-hand side jumped
+  while (outcome_ == Outcome::kRunning && t_ < t_target) {
+    if (restart_) {  // the start, an impact, a new torque: the state or the right-hand side jumped
       if (!check_contact()) break;
       Eigen::Map<Vec> xq(x), xdq(x + N);
       xq = q_;
@@ -247,7 +253,7 @@ Outcome RobotSimulator<N>::run() noexcept {
         end(Outcome::kSolverFailure, "CVodeReInit failed");
         break;
       }
-      restart = false;
+      restart_ = false;
     }
     OdeSolver::Result r;
     const Status s = solver_.advance(t_next_, x, t_next_, r);
@@ -262,7 +268,7 @@ Outcome RobotSimulator<N>::run() noexcept {
       // After an impact the state jumped; after scuffing CVODE restarts too, since its root
       // check fails on a swing-foot height that stays near zero right after a crossing.
       handle_root(r.roots_found);
-      restart = true;
+      restart_ = true;
       continue;
     }
     if (t_ < t_next_) continue;
@@ -279,7 +285,7 @@ Outcome RobotSimulator<N>::run() noexcept {
     }
     if (!sample_control()) break;
     if (sample_index_ % opt_.record_every == 0) record(lyapunov_);
-    restart = true;  // the held torque jumped
+    restart_ = true;  // the held torque jumped
   }
   return outcome_;
 }

@@ -12,20 +12,12 @@ MatU mid_step_reduced_inertia(const Gait& gait) {
 PdGains pbc_gains(const Gait& gait, double omega) {
   if (!std::isfinite(omega) || !(omega > 0))
     throw Error("pbc gains: omega must be a positive number (rad/s), got " + std::to_string(omega));
-  const MatU mbar = mid_step_reduced_inertia(gait);
-  return {(omega * omega) * mbar, (2.0 * omega) * mbar};
+  const auto k = gains_by_rule<kActuated>(GainRule::kReducedInertiaPolePair, omega,
+                                          [&] { return mid_step_reduced_inertia(gait); });
+  return {k.first, k.second};
 }
-
-// ---- the registry: one entry per law ---------------------------------------------------------
 
 namespace {
-const MatU kI = MatU::Identity();
-
-// [6]'s gains, also the PD's: Kp = omega^2 Mbar*, Kd = 2 omega Mbar*.
-Gains reduced_inertia_gains(const Gait& g, double rate) {
-  const PdGains k = pbc_gains(g, rate);
-  return Gains{{"Kp", k.Kp}, {"Kd", k.Kd}};
-}
 
 void check_rate(double rate) {
   if (!std::isfinite(rate) || !(rate > 0))
@@ -35,36 +27,35 @@ void check_rate(double rate) {
 std::vector<ControllerSpec> make_registry() {
   std::vector<ControllerSpec> r;
   r.push_back({"ida-pbc", "the paper's IDA-PBC tracking controller v = v_c + v_t", {"R1", "R2"},
-               "R1 = R2 = r I",
-               [](const Gait&, double rate) {
-                 check_rate(rate);
-                 return Gains{{"R1", rate * kI}, {"R2", rate * kI}};
-               },
+               "R1 = R2 = r I", GainRule::kScaledIdentity,
                [](const Model& m, const Gait& g, const Gains& k) -> std::unique_ptr<Controller> {
                  return std::make_unique<IdaPbc>(m, g, k.at("R1"), k.at("R2"));
                }});
   r.push_back({"pbc", "the passivity-based HZD controller of [6]", {"Kp", "Kd"},
-               "Kp = omega^2 Mbar*, Kd = 2 omega Mbar* (Mbar*: reduced inertia at mid-step)", reduced_inertia_gains,
+               "Kp = omega^2 Mbar*, Kd = 2 omega Mbar* (Mbar*: reduced inertia at mid-step)",
+               GainRule::kReducedInertiaPolePair,
                [](const Model& m, const Gait& g, const Gains& k) -> std::unique_ptr<Controller> {
                  return std::make_unique<PassivityHzd>(m, g, k.at("Kp"), k.at("Kd"));
                }});
   r.push_back({"io-lin", "HZD input-output linearization with PD", {"Kp", "Kd"},
-               "Kp = omega^2 I, Kd = 2 omega I",
-               [](const Gait&, double rate) {
-                 check_rate(rate);
-                 return Gains{{"Kp", (rate * rate) * kI}, {"Kd", (2.0 * rate) * kI}};
-               },
+               "Kp = omega^2 I, Kd = 2 omega I", GainRule::kPolePair,
                [](const Model& m, const Gait& g, const Gains& k) -> std::unique_ptr<Controller> {
                  return std::make_unique<IoLinearization>(m, g, k.at("Kp"), k.at("Kd"));
                }});
   r.push_back({"pd", "model-free PD on the virtual constraints (a baseline)", {"Kp", "Kd"},
-               "Kp = omega^2 Mbar*, Kd = 2 omega Mbar* (as pbc)", reduced_inertia_gains,
+               "Kp = omega^2 Mbar*, Kd = 2 omega Mbar* (as pbc)", GainRule::kReducedInertiaPolePair,
                [](const Model& m, const Gait& g, const Gains& k) -> std::unique_ptr<Controller> {
                  return std::make_unique<OutputPd>(m, g, k.at("Kp"), k.at("Kd"));
                }});
   return r;
 }
 }  // namespace
+
+Gains ControllerSpec::gains_at(const Gait& gait, double rate) const {
+  check_rate(rate);
+  const auto k = gains_by_rule<kActuated>(rule, rate, [&] { return mid_step_reduced_inertia(gait); });
+  return Gains{{gains[0], k.first}, {gains[1], k.second}};
+}
 
 const std::vector<ControllerSpec>& controller_registry() {
   static const std::vector<ControllerSpec> registry = make_registry();
@@ -115,14 +106,11 @@ State off_orbit_state(const Model& model, const Gait& gait, const VecU& q_offset
 
 template <int N>
 RobotGains<N> robot_gains(const std::string& name, const RobotModel<N>& model, const RobotGait<N>& gait, double rate) {
-  controller_spec(name);  // an unknown name: the registry's error
+  const ControllerSpec& spec = controller_spec(name);  // an unknown name: the registry's error
   check_rate(rate);
   gait.validate();
-  const MatN<N - 1> I = MatN<N - 1>::Identity();
-  if (name == "ida-pbc") return {rate * I, rate * I};
-  if (name == "io-lin") return {(rate * rate) * I, (2.0 * rate) * I};
-  const MatN<N - 1> mbar = mid_step_reduced_inertia(model, gait);  // pbc and pd
-  return {(rate * rate) * mbar, (2.0 * rate) * mbar};
+  const auto k = gains_by_rule<N - 1>(spec.rule, rate, [&] { return mid_step_reduced_inertia(model, gait); });
+  return {k.first, k.second};
 }
 
 template <int N>

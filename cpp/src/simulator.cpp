@@ -131,12 +131,7 @@ Simulator::Simulator(const Model& plant, const Controller& controller, const Sim
   } catch (const Error& e) {
     throw Error(std::string("simulation: the gait does not fit the plant: ") + e.what());
   }
-  if (opt_.record) {
-    const double bytes = static_cast<double>(record_capacity()) * kRecordBytesPerSample;
-    if (bytes > kMaxRecordBytes)
-      throw Error("simulation: recording " + std::to_string(opt_.steps) + " steps would take about " +
-                  std::to_string(static_cast<long>(bytes / 1e9)) + " GB; ask for fewer steps or record = false");
-  }
+  detail::check_record_size(opt_, nominal_period_, detail::kRecordBytesPerSample<kDof>);
   const int falling[kRoots] = {-1, -1, -1, -1, -1, -1, -1, -1};
   if (solver_.set_root_direction(falling) != Status::kOk ||
       solver_.set_error_weights(&SimulatorCallbacks::weights) != Status::kOk)
@@ -164,7 +159,7 @@ void Simulator::reset(const VecQ& q0, const VecQ& dq0) {
   stats_ = RunStats{};
   traj_ = Trajectory{};
   if (opt_.record) {
-    const size_t n = record_capacity();
+    const size_t n = detail::record_capacity(opt_, nominal_period_);
     traj_.t.reserve(n); traj_.q.reserve(n); traj_.dq.reserve(n); traj_.u.reserve(n);
     traj_.step.reserve(n); traj_.lyapunov.reserve(n); traj_.hip_x.reserve(n);
   }
@@ -172,12 +167,6 @@ void Simulator::reset(const VecQ& q0, const VecQ& dq0) {
   if (sample_control(Instant::kStart)) record();
 }
 
-size_t Simulator::record_capacity() const noexcept {
-  const double horizon = opt_.steps * nominal_period_ * 1.5;
-  return static_cast<size_t>(horizon / (opt_.control_period > 0 ? opt_.control_period : opt_.output_period) /
-                             opt_.record_every) +
-         4 * static_cast<size_t>(opt_.steps) + 16;
-}
 
 void Simulator::end(Outcome o, std::string reason) noexcept {
   outcome_ = o;
@@ -281,6 +270,21 @@ std::string contact_problem(const Vec2& F, const SimulationOptions& opt, double 
   else
     std::snprintf(buf, sizeof buf, "stance foot would slip (|F_t|/F_n = %.3g > mu at t = %.4f s)", std::abs(F.x()) / F.y(), t);
   return buf;
+}
+
+std::size_t record_capacity(const SimulationOptions& opt, double period) noexcept {
+  const double horizon = opt.steps * period * 1.5;
+  return static_cast<std::size_t>(horizon / (opt.control_period > 0 ? opt.control_period : opt.output_period) /
+                                  opt.record_every) +
+         4 * static_cast<std::size_t>(opt.steps) + 16;
+}
+
+void check_record_size(const SimulationOptions& opt, double period, double bytes_per_sample) {
+  if (!opt.record) return;
+  const double bytes = static_cast<double>(record_capacity(opt, period)) * bytes_per_sample;
+  if (bytes > kMaxRecordBytes)
+    throw Error("simulation: recording " + std::to_string(opt.steps) + " steps would take about " +
+                std::to_string(static_cast<long>(bytes / 1e9)) + " GB; ask for fewer steps or record = false");
 }
 
 std::string impact_problem(const Vec2& impulse, const Vec2& liftoff, const SimulationOptions& opt, int step) {

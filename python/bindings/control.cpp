@@ -130,19 +130,8 @@ struct GuardedSimulator : Simulator {
 };
 
 /// Holds a GuardedSimulator for one call; throws RuntimeError if another thread holds it.
-class Busy {
- public:
-  explicit Busy(const GuardedSimulator& s) : s_(s) {
-    bool expected = false;
-    if (!s_.busy.compare_exchange_strong(expected, true))
-      throw std::runtime_error("Simulator: in use by another thread (one simulator serves one thread at a time)");
-  }
-  ~Busy() { s_.busy = false; }
-  Busy(const Busy&) = delete;
-  Busy& operator=(const Busy&) = delete;
-
- private:
-  const GuardedSimulator& s_;
+struct Busy : ThreadGuard {
+  explicit Busy(const GuardedSimulator& s) : ThreadGuard(s.busy, "Simulator") {}
 };
 
 /// A read-only property of the simulator, guarded, returned by value.

@@ -4,6 +4,8 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <atomic>
+#include <stdexcept>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -36,6 +38,23 @@ inline VecU vec_u(const py::handle& obj, const char* name) { return vector(obj, 
 namespace bipedpbc::bindings {
 
 namespace py = pybind11;
+
+/// Holds an object's `busy` flag for one call: its methods that release the GIL would otherwise
+/// let a second thread read or reset it mid-run. RuntimeError if another thread holds it.
+class ThreadGuard {
+ public:
+  ThreadGuard(std::atomic<bool>& busy, const char* what) : busy_(busy) {
+    bool expected = false;
+    if (!busy_.compare_exchange_strong(expected, true))
+      throw std::runtime_error(std::string(what) + ": in use by another thread (one simulator serves one thread at a time)");
+  }
+  ~ThreadGuard() { busy_ = false; }
+  ThreadGuard(const ThreadGuard&) = delete;
+  ThreadGuard& operator=(const ThreadGuard&) = delete;
+
+ private:
+  std::atomic<bool>& busy_;
+};
 
 /// A computation that reports failure by Status raises ValueError naming it.
 inline void raise_if(Status s, const char* what) {

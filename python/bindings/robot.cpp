@@ -96,6 +96,15 @@ class AnyRobotGait {
   auto visit(F&& f) {
     return std::visit([&](auto& g) { return f(g); }, gait_);
   }
+  static AnyRobotGait load(const std::string& path) {  // every error names the path
+    switch (gait_file_dof_at(path)) {
+      case 3: return AnyRobotGait(RobotGait<3>::load(path));
+      case 5: return AnyRobotGait(RobotGait<5>::load(path));
+      case 7: return AnyRobotGait(RobotGait<7>::load(path));
+      case 0: throw Error("gait file '" + path + "' gives \"parameters\" (RABBIT's form): load it as a bipedpbc.Gait");
+    }
+    throw Error("gait file '" + path + "': no model is compiled for its robot");
+  }
   static AnyRobotGait from_json(const std::string& text) {
     switch (gait_file_dof(text)) {
       case 3: return AnyRobotGait(RobotGait<3>::from_json(text));
@@ -346,7 +355,7 @@ void bind_robot(py::module_& m) {
 void bind_robot_law(py::module_& m) {
   py::class_<AnyRobotLaw>(m, "RobotLaw",
                           "A control law on any RobotModel (the laws' equations of bipedpbc.Controller, with the "
-                          "robot's terms). Continuous-time control step only: the simulator runs five-link robots.")
+                          "robot's terms); bipedpbc.RobotSimulator walks it.")
       .def(py::init<const AnyRobotModel&, const std::string&, py::handle, double, double, py::handle, py::handle>(),
            "model"_a, "law"_a, "alpha"_a, "theta_plus"_a, "theta_minus"_a, "gain1"_a, "gain2"_a,
            "law: 'ida-pbc' (gains R1, R2), 'pbc', 'io-lin' or 'pd' (Kp, Kd), each (N-1, N-1) SPD; alpha "
@@ -386,16 +395,20 @@ class AnyRobotSimulator {
               return {};  // unreachable: sizes checked
           });
         })) {}
+  /// f(simulator), holding it for this thread (ThreadGuard).
   template <class F>
   auto visit(F&& f) const {
+    const ThreadGuard guard(busy_, "RobotSimulator");
     return std::visit([&](const auto& z) { return f(*z); }, sim_);
   }
   template <class F>
   auto visit(F&& f) {
+    const ThreadGuard guard(busy_, "RobotSimulator");
     return std::visit([&](auto& z) { return f(*z); }, sim_);
   }
 
  private:
+  mutable std::atomic<bool> busy_{false};
   using Variant = std::variant<std::shared_ptr<RobotSimulator<3>>, std::shared_ptr<RobotSimulator<5>>,
                                std::shared_ptr<RobotSimulator<7>>>;
   Variant sim_;
@@ -454,9 +467,7 @@ void bind_robot_gait(py::module_& m) {
                return Eigen::VectorXd(manifold_point(model, g, th).q);
              });
            }, "theta"_a, "model"_a, "The configuration q on the manifold at theta.")
-      .def_static("load", [](const py::object& path) {
-             return AnyRobotGait::from_json(read_gait_file(py_convert::path(path)));
-           }, "path"_a, "Read a gait file with a \"robot\" object (docs/files.md).")
+      .def_static("load", [](const py::object& path) { return AnyRobotGait::load(py_convert::path(path)); }, "path"_a, "Read a gait file with a \"robot\" object (docs/files.md).")
       .def_static("from_json", [](py::handle t) { return AnyRobotGait::from_json(py_convert::text(t, "gait text")); },
                   "text"_a, "Parse the JSON text of a gait file with a \"robot\" object.")
       .def("to_json", [](const AnyRobotGait& a) { return a.visit([](const auto& g) { return g.to_json(); }); },
@@ -514,7 +525,7 @@ void bind_robot_gait(py::module_& m) {
 }
 
 void bind_robot_simulator(py::module_& m) {
-  m.def("gait_file_dof", [](const py::object& path) { return gait_file_dof(read_gait_file(py_convert::path(path))); },
+  m.def("gait_file_dof", [](const py::object& path) { return gait_file_dof_at(py_convert::path(path)); },
         "path"_a, "The coordinates of the robot of a gait file with \"robot\" (a RobotGait's), 0 for RABBIT's form "
                   "(\"parameters\", a Gait's).");
   m.def("robot_gains", [](const std::string& name, const AnyRobotModel& model, const AnyRobotGait& gait, double rate) {
@@ -562,9 +573,21 @@ void bind_robot_simulator(py::module_& m) {
              });
            }, "q0"_a, "dq0"_a, "Starts at (q0, dq0) at t = 0.")
       .def("run", [](AnyRobotSimulator& s) {
-             py::gil_scoped_release free;  // the simulator owns its plant and law
-             return s.visit([](auto& sim) { return sim.run(); });
-           }, "Runs until options.steps impacts, a fall or a failure; returns the Outcome.")
+             return s.visit([](auto& sim) {
+               // A tenth of a second at a time, the GIL released (the simulator owns its plant and
+               // law), so that Ctrl-C stops it between two pieces (KeyboardInterrupt).
+               Outcome out = sim.outcome();
+               while (out == Outcome::kRunning) {
+                 {
+                   py::gil_scoped_release free;
+                   out = sim.advance_to(sim.time() + 0.1);
+                 }
+                 if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+               }
+               return out;
+             });
+           }, "Runs until options.steps impacts, a fall or a failure; returns the Outcome. Ctrl-C stops it "
+              "within a tenth of a simulated second (KeyboardInterrupt; the run so far stays readable).")
       .def_property_readonly("outcome", [](const AnyRobotSimulator& s) { return s.visit([](const auto& sim) { return sim.outcome(); }); })
       .def_property_readonly("reason", [](const AnyRobotSimulator& s) { return s.visit([](const auto& sim) { return sim.reason(); }); })
       .def_property_readonly("time", [](const AnyRobotSimulator& s) { return s.visit([](const auto& sim) { return sim.time(); }); })

@@ -114,6 +114,11 @@ def cmd_reproduce(args) -> int:
     other = _other_robot(args)
     if other is not None:
         from . import RobotGait
+        unused = [flag for flag, given in (("--quick", args.quick), ("--scheduler", args.scheduler),
+                                           ("--workers", args.workers)) if given]
+        if unused:  # case study I of a robot is one small serial job
+            print(f"reproduce --robot {other.name}: {', '.join(unused)} do not apply (case study I only)",
+                  file=sys.stderr)
         report = reproduce_robot(Path(args.out), other, RobotGait.load(args.gait) if args.gait else None)
         print(f"report: {report}")
         return 0

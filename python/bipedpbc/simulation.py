@@ -187,6 +187,18 @@ def simulate(controller: Union[Controller, RobotController], q0=None, dq0=None, 
     the trajectory and steps up to there."""
     if simulator not in SIMULATORS:
         raise ValueError(f"simulator must be one of {', '.join(SIMULATORS)}, got {simulator!r}")
+    if not isinstance(controller, (Controller, RobotController)):
+        raise TypeError(f"simulate: controller must be a bp.Controller or RobotController, got {type(controller).__name__}")
+    for name, value in (("steps", steps), ("delay_samples", delay_samples), ("noise_seed", noise_seed),
+                        ("record_every", record_every)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            raise TypeError(f"simulate: {name} must be an integer, got {value!r}")
+    for name, value in (("control_period", control_period), ("rtol", rtol), ("atol", atol), ("friction", friction),
+                        ("torque_limit", torque_limit), ("rate_limit", rate_limit),
+                        ("motor_time_constant", motor_time_constant), ("encoder_resolution", encoder_resolution),
+                        ("noise_std", noise_std), ("velocity_cutoff", velocity_cutoff)):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+            raise TypeError(f"simulate: {name} must be a number, got {value!r}")
     if isinstance(controller, RobotController):
         extras = {k: v for k, v in (("simulator", simulator != "rigid"), ("stream", stream is not None),
                                     ("restart_at_samples", restart_at_samples), ("torque_limit", torque_limit),
@@ -201,18 +213,6 @@ def simulate(controller: Union[Controller, RobotController], q0=None, dq0=None, 
                                atol=atol, enforce_friction=enforce_friction if mu is None else True,
                                friction=friction if mu is None else mu, unilateral_contact=unilateral_contact,
                                record=record, record_every=record_every)
-    if not isinstance(controller, Controller):
-        raise TypeError(f"simulate: controller must be a bp.Controller or RobotController, got {type(controller).__name__}")
-    for name, value in (("steps", steps), ("delay_samples", delay_samples), ("noise_seed", noise_seed),
-                        ("record_every", record_every)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-            raise TypeError(f"simulate: {name} must be an integer, got {value!r}")
-    for name, value in (("control_period", control_period), ("rtol", rtol), ("atol", atol), ("friction", friction),
-                        ("torque_limit", torque_limit), ("rate_limit", rate_limit),
-                        ("motor_time_constant", motor_time_constant), ("encoder_resolution", encoder_resolution),
-                        ("noise_std", noise_std), ("velocity_cutoff", velocity_cutoff)):
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
-            raise TypeError(f"simulate: {name} must be a number, got {value!r}")
     gait = controller.gait
     plant = plant or Model(gait.parameters)
     if q0 is None or dq0 is None:
@@ -302,7 +302,11 @@ def _simulate_robot(controller: RobotController, q0, dq0, plant: Optional[RobotM
     sim = RobotSimulator(plant, controller.law, gait, opt)
     sim.reset(q0, dq0)
     started = time.perf_counter()
-    sim.run()
+    try:
+        sim.run()
+        status, reason = sim.outcome.name, sim.reason
+    except KeyboardInterrupt:  # between two pieces of the run; its state is whole
+        status, reason = "interrupted", f"interrupted (Ctrl-C) at t = {sim.time:.4f} s in step {len(sim.steps)}"
     wall = time.perf_counter() - started
     tr = sim.take_trajectory()
     records = [{
@@ -311,12 +315,12 @@ def _simulate_robot(controller: RobotController, q0, dq0, plant: Optional[RobotM
         "impulse": s["impulse"].tolist(), "liftoff_velocity": s["liftoff_velocity"].tolist(),
         "q_minus": s["q_minus"].tolist(), "dq_minus": s["dq_minus"].tolist(),
     } for s in sim.steps]
-    return SimulationResult(
-        status=sim.outcome.name, reason=sim.reason, controller=controller.name,
+    return _finished(SimulationResult(
+        status=status, reason=reason, controller=controller.name,
         t=tr["t"], q=tr["q"], dq=tr["dq"], u=tr["u"], step=tr["step"], lyapunov=tr["lyapunov"], hip_x=tr["hip_x"],
         steps=records, solver_steps=sim.solver_steps, rhs_evaluations=sim.rhs_evaluations,
         solver_restarts=sim.solver_restarts, wall_time=wall, peak_torque=sim.stats.peak_torque,
-        peak_friction_ratio=sim.stats.peak_friction_ratio, settings=settings)
+        peak_friction_ratio=sim.stats.peak_friction_ratio, settings=settings))
 
 
 _STARTS: Dict[tuple, tuple] = {}

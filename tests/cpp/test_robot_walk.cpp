@@ -77,7 +77,7 @@ TEST(RobotGait, FilesRoundTripAndBadOnesAreRefused) {
   EXPECT_EQ(back.theta_plus, g.theta_plus);
   EXPECT_EQ(back.robot.to_json(), g.robot.to_json());
   EXPECT_EQ(gait_file_dof(g.to_json()), 3);
-  const std::string rabbit = read_gait_file(data_file("rabbit_T0.5_S0.4.json"));
+  const std::string rabbit = Gait::load(data_file("rabbit_T0.5_S0.4.json")).to_json();
   EXPECT_EQ(gait_file_dof(rabbit), 0);
   expect_error_contains([&] { RobotGait<5>::from_json(rabbit); }, "load it as a Gait");
   expect_error_contains([&] { RobotGait<7>::from_json(g.to_json()); }, "its robot has 3 coordinates, not 7");
@@ -135,6 +135,49 @@ TEST(RobotSimulator, FiveLinkWalksAsRabbitsSimulator) {
     }
     EXPECT_EQ(robot.trajectory().t.size(), rabbit.trajectory().t.size());
   }
+}
+
+// A start whose swing foot comes down behind the stance foot at once (the off-orbit start with
+// noise): both simulators call it a fall, with the same words.
+TEST(RobotSimulator, FiveLinkFallsAsRabbitsWhenTheFootLandsBehind) {
+  const Gait gait = Gait::load(data_file("rabbit_T0.5_S0.4.json"));
+  const RobotGait<5> rgait = rabbit_robot_gait(gait);
+  const RobotModel<5> model(rgait.robot);
+  VecQ q, dq;
+  q << 0.6878144703746155, 0.029950191446792906, 0.40289028538451227, 0.21901493272754508, 0.2347824810116419;
+  dq << -1.7006254125346532, 0.2587552119655861, 0.35031115670898816, 2.559553038120294, -0.5746834545654578;
+  const auto controller = make_controller("ida-pbc", Model(gait.parameters), gait);
+  Simulator rabbit(Model(gait.parameters), *controller);
+  rabbit.reset(q, dq);
+  ASSERT_EQ(rabbit.run(), Outcome::kFell);
+  const RobotGains<5> k = robot_gains<5>("ida-pbc", model, rgait);
+  RobotSimulator<5> robot(model, RobotLaw<5>(model, rgait, "ida-pbc", k.gain1, k.gain2), rgait);
+  robot.reset(q, dq);
+  ASSERT_EQ(robot.run(), Outcome::kFell);
+  EXPECT_NE(robot.reason().find("swing foot hit the ground behind the stance foot"), std::string::npos) << robot.reason();
+  EXPECT_EQ(robot.reason(), rabbit.reason());
+}
+
+// advance_to stops at the first control instant at or after its target; run() goes on from there.
+TEST(RobotSimulator, AdvancesInPiecesAsInOneRun) {
+  const RobotGait<3> gait = RobotGait<3>::load(data_file("three_link_T0.6_S0.6.json"));
+  const RobotModel<3> model(gait.robot);
+  const RobotGains<3> k = robot_gains<3>("pbc", model, gait);
+  const RobotLaw<3> law(model, gait, "pbc", k.gain1, k.gain2);
+  const RobotState<3> x = robot_off_orbit_state<3>(model, gait);
+  SimulationOptions opt;
+  opt.steps = 3;
+  RobotSimulator<3> whole(model, law, gait, opt), pieces(model, law, gait, opt);
+  whole.reset(x.q, x.dq);
+  ASSERT_EQ(whole.run(), Outcome::kCompleted);
+  pieces.reset(x.q, x.dq);
+  EXPECT_EQ(pieces.advance_to(0.25), Outcome::kRunning);
+  EXPECT_NEAR(pieces.time(), 0.25, 1e-12);
+  ASSERT_EQ(pieces.run(), Outcome::kCompleted);
+  EXPECT_EQ(pieces.trajectory().t.size(), whole.trajectory().t.size());
+  EXPECT_EQ(pieces.steps().back().t_impact, whole.steps().back().t_impact);
+  opt.steps = kMaxSteps;
+  expect_error_contains([&] { RobotSimulator<3>(model, law, gait, opt); }, "ask for fewer steps or record = false");
 }
 
 template <int N>

@@ -121,3 +121,23 @@ def test_design_gait_reproduces_the_shipped_three_link_gait():
     assert abs(gait.period - spec.period) < 1e-6 and abs(gait.step_length - spec.step_length) < 1e-6
     assert evaluate(model, np.asarray(gait.alpha)[:, 2:], spec).cost == pytest.approx(
         json.loads(shipped.design_json)["result"]["cost"], rel=1e-6)
+
+
+def test_bad_gait_files_and_arguments_are_named(tmp_path):
+    gait = bp.Gait.default("three_link")
+    doc = json.loads(gait.to_json())
+    doc["robot"] = "x"
+    (tmp_path / "robot_text.json").write_text(json.dumps(doc))
+    with pytest.raises(bp.Error, match=r"robot_text.json.*give \"robot\" \(a robot description object\) or"):
+        bp.RobotGait.load(tmp_path / "robot_text.json")
+    rabbit = json.loads(bp.Gait.default().to_json())
+    rabbit["parameters"] = "x"
+    with pytest.raises(bp.Error, match=r'"parameters" \(the robot model\) must be an object$'):
+        bp.Gait.from_json(json.dumps(rabbit))  # no hint at RobotGait: the file has no "robot"
+    with pytest.raises(bp.Error, match=r"rabbit_gait.json.*load it as a bipedpbc.Gait"):
+        bp.RobotGait.load(_rabbit_file(tmp_path))
+    c = bp.make_controller("pd", bp.RobotModel(gait.robot), gait)
+    with pytest.raises(TypeError, match="steps must be an integer, got 2.5"):
+        bp.simulate(c, steps=2.5)
+    with pytest.raises(bp.Error, match="ask for fewer steps or record = false"):
+        bp.simulate(c, steps=100000)

@@ -38,8 +38,8 @@ RobotGait<N> make_invariant_gait(const RobotModel<N>& model, const typename Robo
 /// The number of coordinates of the robot of a gait file with "robot" (a RobotGait's), 0 for one
 /// with "parameters" (RABBIT's form, a Gait's). Error for a bad file.
 int gait_file_dof(const std::string& text);
-/// The text of the gait file at path (Error naming the path if it cannot be read).
-std::string read_gait_file(const std::string& path);
+/// gait_file_dof of the file at path (its errors name the path).
+int gait_file_dof_at(const std::string& path);
 
 extern template struct RobotGait<3>;
 extern template struct RobotGait<5>;

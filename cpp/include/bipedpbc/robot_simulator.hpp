@@ -11,6 +11,7 @@
 // swing foot hitting the ground behind the stance foot. Rigid legs (one link each) cannot clear
 // the ground at mid-step; for them, as in Grizzle, Abba and Plestan (2001), the swing foot passes
 // through it: a touch-down closer than half the gait's step length is scuffing, not an impact.
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -28,8 +29,9 @@ class RobotSimulator {
   using Vec = VecN<N>;
   using VecU = VecN<N - 1>;
 
-  /// The plant and the law are copied. Throws Error for bad options, real-robot conditions or a
-  /// disturbance (RABBIT's Simulator has them), or a gait that does not fit the plant.
+  /// The plant and the law are copied. Throws Error for bad options, real-robot conditions
+  /// (RABBIT's Simulator has them), a gait that does not fit the plant, or a record that would not
+  /// fit in kMaxRecordBytes.
   RobotSimulator(const RobotModel<N>& plant, const RobotLaw<N>& law, const RobotGait<N>& gait,
                  const SimulationOptions& options = {});
   RobotSimulator(const RobotSimulator&) = delete;
@@ -38,8 +40,11 @@ class RobotSimulator {
   /// Starts at (q0, dq0) at t = 0. Throws Error if the state is not finite or the swing foot or
   /// the hip starts below the ground.
   void reset(const Vec& q0, const Vec& dq0);
-  /// Runs until options.steps impacts, a fall, or a failure. noexcept: failures become the outcome.
-  Outcome run() noexcept;
+  /// Integrates until the first control (or output) instant at or after t, or until the run
+  /// ends. noexcept: failures become the outcome.
+  Outcome advance_to(double t) noexcept;
+  /// Runs until options.steps impacts, a fall, or a failure.
+  Outcome run() noexcept { return advance_to(std::numeric_limits<double>::infinity()); }
 
   Outcome outcome() const noexcept { return outcome_; }
   const std::string& reason() const noexcept { return reason_; }
@@ -73,6 +78,7 @@ class RobotSimulator {
 
   static constexpr int kBody = RobotModel<N>::kPoints - 2;  // the points but the two feet
   static constexpr int kRoots = 1 + kBody + 3;  // swing foot, body points, theta, normal force, friction
+  static_assert(kRoots <= kMaxRoots, "more root functions than OdeSolver takes");
 
   RobotModel<N> plant_;
   RobotLaw<N> law_;
@@ -82,6 +88,7 @@ class RobotSimulator {
   std::vector<std::string> body_names_;  // the names of the body points' roots
   double t_ = 0.0, t_step_start_ = 0.0, t_next_ = 0.0, foot_x_ = 0.0;
   long sample_index_ = 0;
+  bool restart_ = true;  // CVODE restarts before the next step: the state or the torque jumped
   Vec q_ = Vec::Zero(), dq_ = Vec::Zero();
   VecU u_ = VecU::Zero();
   double lyapunov_ = 0.0;

@@ -4,6 +4,7 @@
 // default gains (the registry), and the documented start of the case studies. The simulation's
 // own defaults live in SimulationOptions (simulator.hpp).
 #include <map>
+#include <utility>
 #include <memory>
 #include <string>
 #include <vector>
@@ -53,6 +54,27 @@ struct PdGains {
 /// positive and finite.
 PdGains pbc_gains(const Gait& gait, double omega = kPbcOmega);
 
+/// How a law's two gains follow from one tuning rate r (the registry's rate_doc, in code).
+enum class GainRule {
+  kScaledIdentity,          ///< r I and r I (IDA-PBC's R1 = R2)
+  kPolePair,                ///< r^2 I and 2 r I: a double pole of the output error at -r
+  kReducedInertiaPolePair,  ///< r^2 Mbar* and 2 r Mbar*: the same near mid-step
+};
+/// The two gains of `rule` at rate r for R joints; mbar() gives Mbar* when the rule needs it.
+template <int R, class Mbar>
+std::pair<MatN<R>, MatN<R>> gains_by_rule(GainRule rule, double rate, Mbar&& mbar) {
+  const MatN<R> I = MatN<R>::Identity();
+  switch (rule) {
+    case GainRule::kScaledIdentity: return {rate * I, rate * I};
+    case GainRule::kPolePair: return {(rate * rate) * I, (2.0 * rate) * I};
+    case GainRule::kReducedInertiaPolePair: {
+      const MatN<R> m = mbar();
+      return {(rate * rate) * m, (2.0 * rate) * m};
+    }
+  }
+  return {I, I};
+}
+
 // ---- the registry ----------------------------------------------------------------------------
 
 /// One control law as the front ends see it.
@@ -63,7 +85,9 @@ struct ControllerSpec {
   /// Every gain from one tuning rate (1/s): the knob of the gain sweeps. rate_doc says what it
   /// means for this law (e.g. "R1 = R2 = r I").
   std::string rate_doc;
-  Gains (*gains_at)(const Gait& gait, double rate);
+  GainRule rule;
+  /// Its gains at `rate` for `gait` (Error unless rate is positive and finite).
+  Gains gains_at(const Gait& gait, double rate) const;
   /// Builds the law; `gains` holds every name in `gains`. Throws Error for bad gains.
   std::unique_ptr<Controller> (*make)(const Model& model, const Gait& gait, const Gains& gains);
 };
@@ -79,8 +103,8 @@ Gains controller_gains(const std::string& name, const Gait& gait, double rate = 
 std::unique_ptr<Controller> make_controller(const std::string& name, const Model& model, const Gait& gait,
                                             const Gains& gains = {});
 
-/// The default gains of the registry's law `name` on any biped (RobotLaw<N>'s gain1, gain2), by
-/// the rules of its rate_doc at tuning rate `rate`. Throws Error for an unknown law or bad rate.
+/// The default gains of the registry's law `name` on any biped (RobotLaw<N>'s gain1, gain2): its
+/// GainRule at tuning rate `rate`. Throws Error for an unknown law or bad rate.
 template <int N>
 struct RobotGains {
   MatN<N - 1> gain1, gain2;

@@ -103,6 +103,13 @@ inline bool contact_admissible(const Vec2& F, const SimulationOptions& opt) noex
 }
 /// Why a force that is not contact_admissible at time t ends the run, in words.
 std::string contact_problem(const Vec2& F, const SimulationOptions& opt, double t);
+/// Samples a record of opt.steps steps of about `period` s holds, with margin.
+std::size_t record_capacity(const SimulationOptions& opt, double period) noexcept;
+/// Throws Error if that record, at `bytes_per_sample`, would exceed kMaxRecordBytes (opt.record).
+void check_record_size(const SimulationOptions& opt, double period, double bytes_per_sample);
+/// A record of N coordinates: t, q, dq, u, step, lyapunov, hip_x.
+template <int N>
+inline constexpr double kRecordBytesPerSample = sizeof(double) * (1 + 2 * N + (N - 1) + 2) + sizeof(int);
 }  // namespace detail
 
 class Simulator {
@@ -162,8 +169,6 @@ class Simulator {
   enum class Instant { kStart, kGrid, kImpact };
   bool sample_control(Instant when) noexcept;  // the controller through sensors and motors; false on failure
   VecU torque_at(double t) const noexcept { return lag_ ? actuator_.torque(t) : u_applied_; }
-  size_t record_capacity() const noexcept;  // samples a walk of opt_.steps records, with margin
-  static constexpr double kRecordBytesPerSample = sizeof(double) * (1 + 2 * kDof + kActuated + 2) + sizeof(int);
   void record() noexcept { record(control_.lyapunov); }
   void record_sample() noexcept {  // a control instant or output point: every record_every-th
     if (sample_index_ % opt_.record_every == 0) record();
