@@ -15,6 +15,16 @@ _SWING = ("hip", "swing_knee", "swing_foot")
 _TORSO = ("hip", "torso_top")
 
 
+def _chains(model) -> tuple:
+    """(stance, swing, torso) point names of `model`: RABBIT's Model, or any RobotModel, whose
+    point names run stance foot .. hip, torso top, swing joints .. swing foot."""
+    if not hasattr(model, "description"):
+        return _STANCE, _SWING, _TORSO
+    names = model.description.point_names
+    hip = names.index("hip")
+    return tuple(names[:hip + 1]), ("hip", *names[hip + 2:]), ("hip", "torso_top")
+
+
 def _pyplot():
     import matplotlib
 
@@ -32,7 +42,8 @@ def draw_robot(model: Model, q: Sequence[float], ax=None, *, color_stance="tab:b
     if ax is None:
         _, ax = plt.subplots(figsize=(4, 5))
     pts = {k: np.asarray(v) + np.array([offset_x, 0.0]) for k, v in model.points(q).items()}
-    for chain, color in ((_STANCE, color_stance), (_SWING, color_swing), (_TORSO, color_torso)):
+    stance, swing, torso = _chains(model)
+    for chain, color in ((stance, color_stance), (swing, color_swing), (torso, color_torso)):
         xy = np.array([pts[k] for k in chain])
         ax.plot(xy[:, 0], xy[:, 1], "-o", color=color, lw=3, ms=4, alpha=alpha)
     if label_points:
@@ -438,7 +449,7 @@ def gain_map_figure(rates: dict, controller: str, path: Path, gain_label: str = 
     return Path(path)
 
 
-def walking_animation(result, model: Model, path: Path, fps: int = 25, seconds: Optional[float] = None) -> Path:
+def walking_animation(result, model, path: Path, fps: int = 25, seconds: Optional[float] = None) -> Path:
     """GIF of the robot walking (world frame: the stance foot advances at every impact)."""
     plt = _pyplot()
     from PIL import Image
@@ -454,8 +465,9 @@ def walking_animation(result, model: Model, path: Path, fps: int = 25, seconds: 
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     # The three chains are drawn once and moved (redrawing them frame by frame costs 5x as much).
+    stance, swing, torso = _chains(model)
     chains = [(chain, ax.plot([], [], "-o", color=color, lw=3, ms=4)[0])
-              for chain, color in ((_STANCE, "tab:blue"), (_SWING, "tab:red"), (_TORSO, "0.3"))]
+              for chain, color in ((stance, "tab:blue"), (swing, "tab:red"), (torso, "0.3"))]
 
     def draw(k):
         i = frames[k]

@@ -124,10 +124,10 @@ def reproduce_robot(out: Path, robot: RobotDescription, gait: Optional[RobotGait
     except Error as e:
         raise Error(f"the robot does not fit the gait: {e}") from None
 
-    say(f"[1/3] gait analysis ({robot.name})")
+    say(f"[1/4] gait analysis ({robot.name})")
     checks = verify_gait(model, gait, spec_of(gait))
     hzd = RobotZeroDynamics(model, gait, 64).analysis
-    say("[2/3] case study I: every controller, 20 steps from the off-orbit start")
+    say("[2/4] case study I: every controller, 20 steps from the off-orbit start")
     q0, dq0 = off_orbit_state(plant, gait)
     table, figures = {}, {}
     for label, period in (("hold_1ms", 1e-3), ("continuous", 0.0)):
@@ -145,7 +145,10 @@ def reproduce_robot(out: Path, robot: RobotDescription, gait: Optional[RobotGait
             say(f"  {name:7s} {label:10s}: {r.status}, {len(r.steps)} steps")
         figures[label] = robot_walk_figure(results, gait, out / "case_study_1" / f"walks_{label}.png",
                                            f"{robot.name}, case study I ({label.replace('_', ' ')})")
-    say("[3/3] report")
+    say("[3/4] walking animation (IDA-PBC, case study I, all 20 steps)")
+    walk = simulate(make_controller("ida-pbc", model, gait), q0, dq0, plant=plant, steps=20)
+    figures["animation"] = walking_animation(walk, plant, out / "walking.gif", fps=10)
+    say("[4/4] report")
     summary = {"robot": robot.name, "gait": {"description": gait.description, "period": gait.period,
                                              "step_length": gait.step_length, "delta2": hzd.delta2, "checks": checks},
                "start": {"q0": q0.tolist(), "dq0": dq0.tolist()}, "case_study_1": table,

@@ -252,6 +252,7 @@ def test_simulate_and_reproduce_walk_other_robots(tmp_path, robot):
     text = (rep / "report.md").read_text()
     assert f"# bipedpbc on {robot}" in text and "design checks: all pass" in text
     assert json.loads((rep / "manifest.json").read_text())["command"] == "reproduce"
+    assert (rep / "walking.gif").stat().st_size > 0 and "(walking.gif)" in text
     rows = json.loads((rep / "summary.json").read_text())["case_study_1"]
     assert all(rows[f"{c}|hold_1ms"]["status"] == "completed" for c in ("ida-pbc", "pbc", "io-lin"))
 
