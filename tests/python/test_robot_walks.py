@@ -141,3 +141,17 @@ def test_bad_gait_files_and_arguments_are_named(tmp_path):
         bp.simulate(c, steps=2.5)
     with pytest.raises(bp.Error, match="ask for fewer steps or record = false"):
         bp.simulate(c, steps=100000)
+
+
+def test_the_other_robots_example_runs(capsys):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "python" / "other_robots.py"
+    spec = importlib.util.spec_from_file_location("other_robots", path)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    example.walk("three_link")
+    example.design_three_link()
+    out = capsys.readouterr().out
+    assert out.count("three_link") == 4 and out.count(": completed") == 3 and "every check passes" in out
