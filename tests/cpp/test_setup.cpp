@@ -64,7 +64,7 @@ TEST(Registry, BadNamesGainsAndRatesAreErrorsThatSayWhatIsAllowed) {
   expect_error([] { make_controller("io-lin", model(), gait(), {{"Kd", -MatU::Identity()}}); }, "Kd");
   expect_error([] { controller_gains("ida-pbc", gait(), 0.0); }, "rate must be a positive number");
   expect_error([] { controller_gains("io-lin", gait(), std::nan("")); }, "rate must be a positive number");
-  expect_error([] { controller_gains("pbc", gait(), -1.0); }, "omega must be a positive number");
+  expect_error([] { controller_gains("pbc", gait(), -1.0); }, "rate must be a positive number (1/s), got -1");
 }
 
 TEST(CaseStudyStart, IsTheOrbitAtThetaPlusOffsetAndSlowed) {

@@ -61,7 +61,7 @@ template <int N>
 Status passivity_hzd_law(const BasicVirtualConstraints<N>& c, const MatN<N - 1>& Kp, const MatN<N - 1>& Kd,
                          const BasicModelTerms<N>& m, const VecN<N>& q, const VecN<N>& dq,
                          BasicControlOutput<N>& out) noexcept;
-/// Input-output linearization (terms: kTheta, kBias, kMassFactor).
+/// Input-output linearization (terms: kTheta, kBias, kMass).
 template <int N>
 Status io_linearization_law(const BasicVirtualConstraints<N>& c, const MatN<N - 1>& Kp, const MatN<N - 1>& Kd,
                             const BasicModelTerms<N>& m, const VecN<N>& q, const VecN<N>& dq,
@@ -154,7 +154,7 @@ class IoLinearization final : public OutputGainLaw {
  public:
   Status compute_at(const ModelTerms& terms, const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept override;
   unsigned terms_needed() const noexcept override {
-    return ModelTerms::kTheta | ModelTerms::kBias | ModelTerms::kMassFactor;
+    return ModelTerms::kTheta | ModelTerms::kBias | ModelTerms::kMass;
   }
   const char* name() const noexcept override { return "io-lin"; }
 };

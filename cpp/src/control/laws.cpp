@@ -141,18 +141,24 @@ Status io_linearization_law(const BasicVirtualConstraints<N>& c_, const MatN<N -
                             BasicControlOutput<N>& out) noexcept {
   using VecA = VecN<N - 1>;
   using MatA = MatN<N - 1>;
-  constexpr int na = N - 1;
-  if (!m.mass_factored) return Status::kNotPositiveDefinite;
+  constexpr int na = N - 1, iu = N - 1;
   VecA hd, dhd, ddhd;
   constraint_outputs<N>(c_, q, dq, m, out, hd, dhd, ddhd);
-  // ddy = H0 ddq - h_d'' dtheta^2 - h_d' curvature, H0 = [I 0] - h_d' grad(theta)'.
-  Eigen::Matrix<double, na, N> H0 = -dhd * m.theta_grad.transpose();
-  H0.template leftCols<na>() += MatA::Identity();
-  Eigen::Matrix<double, N, na> MinvB;  // M^{-1} B
-  for (int j = 0; j < na; ++j) MinvB.col(j) = m.solve(VecN<N>::Unit(j));
-  const MatA A = H0 * MinvB;  // decoupling matrix
-  const VecA b = -H0 * m.solve(m.bias) - ddhd * (m.dtheta * m.dtheta) - dhd * m.theta_curvature;
-  out.u = A.partialPivLu().solve(-Kp_ * out.y - Kd_ * out.dy - b);
+  // The unactuated row of M ddq + N = B u gives ddq_u = -(M_ua ddq_a + N_u) / M_uu, so
+  // ddtheta = gamma' ddq_a + d0 with gamma = grad_a - M_au grad_u / M_uu and
+  // d0 = curvature - grad_u N_u / M_uu. ddy = ddq_a - h_d'' dtheta^2 - h_d' ddtheta = v then asks
+  // (I - h_d' gamma') ddq_a = w, solved by Sherman-Morrison, and u = Mbar ddq_a + Nbar
+  // (Mbar, Nbar as in (5)): no factorization of M and no decoupling matrix to invert.
+  const MatN<N>& M = m.M;
+  const double Muu = M(iu, iu), grad_u = m.theta_grad[iu];
+  const VecA Mau = M.template block<na, 1>(0, iu);
+  const VecA gamma = m.theta_grad.template head<na>() - Mau * (grad_u / Muu);
+  const double d0 = m.theta_curvature - grad_u * m.bias[iu] / Muu;
+  const VecA w = -Kp_ * out.y - Kd_ * out.dy + ddhd * (m.dtheta * m.dtheta) + dhd * d0;
+  const VecA ddqa = w + dhd * (gamma.dot(w) / (1.0 - gamma.dot(dhd)));  // singular decoupling: not finite
+  const MatA Mbar = M.template topLeftCorner<na, na>() - Mau * Mau.transpose() / Muu;
+  const VecA Nbar = m.bias.template head<na>() - Mau * (m.bias[iu] / Muu);
+  out.u = Mbar * ddqa + Nbar;
   out.lyapunov = out.y.squaredNorm();
   out.lyapunov_rate = 2.0 * out.y.dot(out.dy);
   return out.u.allFinite() ? Status::kOk : Status::kNotFinite;
