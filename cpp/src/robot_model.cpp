@@ -308,7 +308,8 @@ BasicModelTerms<N> RobotModel<N>::terms(const Vec& q, const Vec& dq, unsigned ne
     const double ddx = -cw2.dot(t.s), ddz = -cw2.dot(t.c);
     m.theta_curvature = (z * ddx - x * ddz) / r2 - 2.0 * (z * dx - x * dz) * (x * dx + z * dz) / (r2 * r2);
   }
-  const Mat Sd = sine_weights(t);
+  // The sine weights only for the terms built from them (theta alone needs none).
+  const Mat Sd = need & (TermNeeds::kBias | TermNeeds::kMassRate | TermNeeds::kSineWeights) ? sine_weights(t) : Mat();
   if (need & TermNeeds::kBias) m.bias = A_.transpose() * (Sd * (A_ * dq).cwiseAbs2() - gravity_ * b_.cwiseProduct(t.s));
   if (need & TermNeeds::kMass) m.M = mass_matrix_at(t);
   if ((need & TermNeeds::kMassFactor) == TermNeeds::kMassFactor) m.mass_factored = ldlt(m.M, m.mass_factor);
