@@ -15,9 +15,10 @@
 // the 20-step IDA-PBC walk from the case studies' start, 1 ms hold, and RobotLaw<N>'s control step.
 //
 // CPU time (the thread's) is given beside wall time: the machine may be shared.
-// --walk-only times the default walk alone (for a profiler: valgrind --tool=callgrind).
+// --walk-only times the default walk alone, --laws-only the control steps alone (each for a
+// profiler too: valgrind --tool=callgrind).
 //
-//   bench_simulation [--json PATH] [--runs N] [--gait FILE] [--walk-only]
+//   bench_simulation [--json PATH] [--runs N] [--gait FILE] [--walk-only | --laws-only]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -167,15 +168,17 @@ void time_robot(const std::string& gait_file, int runs, const char* label) {
 int main(int argc, char** argv) {
   std::string json, gait_file = BIPEDPBC_BENCH_GAIT;
   int runs = 15;
-  bool walk_only = false;
+  bool walk_only = false, laws_only = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--json" && i + 1 < argc) json = argv[++i];
     else if (a == "--runs" && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
     else if (a == "--gait" && i + 1 < argc) gait_file = argv[++i];
     else if (a == "--walk-only") walk_only = true;
+    else if (a == "--laws-only") laws_only = true;
     else {
-      std::fprintf(stderr, "usage: %s [--json PATH] [--runs N] [--gait FILE] [--walk-only]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--json PATH] [--runs N] [--gait FILE] [--walk-only | --laws-only]\n",
+                   argv[0]);
       return 2;
     }
   }
@@ -232,6 +235,7 @@ int main(int argc, char** argv) {
     std::printf("%-28s %10.0f %10s\n", r.name, r.ns,
                 r.target > 0 ? (std::string("<= ") + std::to_string(static_cast<int>(r.target)) +
                                 (r.ns <= r.target ? " ok" : " MISS")).c_str() : "");
+  if (laws_only) return 0;
 
   SimulationOptions hold, restart, continuous, real, lag;
   restart.restart_at_samples = true;

@@ -277,9 +277,9 @@ template <int N>
 Status RobotModel<N>::ph_rate_at(const RobotModel& model, const BasicModelTerms<N>& m, const Vec& dq,
                                  BasicPhRate<N>& f, Vec& p) noexcept {
   f.grad_V = m.gravity;
-  const Status s = inverse_cholesky_factor(m.M, f.T);
+  const Status s = inverse_cholesky_factor(m.M, f.T, &f.T_inv);
   if (s != Status::kOk) return s;
-  p = f.T.template triangularView<Eigen::Lower>().solve(dq);
+  p = f.T_inv.template triangularView<Eigen::Lower>() * dq;
   std::array<Mat, N - 1> X;
   model.partials_and_gyroscopic(m.Sd, f.T, p, X, f.S);
   Mat Xdq = X[0] * dq[0];  // dT/dt = T sum_i X_i dq_i

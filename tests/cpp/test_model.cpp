@@ -327,10 +327,12 @@ void expect_factorizations_match_eigen(std::uint32_t seed) {
     ASSERT_EQ(inverse_cholesky_factor(M, T), Status::kOk);
     EXPECT_EQ(Mat(T.template triangularView<Eigen::StrictlyUpper>()), Mat::Zero());
     EXPECT_LT(rel(Mat(T * T.transpose()), Mat(M.inverse())), 1e-12) << "inverse_cholesky_factor";
-    const Mat Lc = llt.matrixL();
-    const Mat Li = lower_inverse(Lc);
-    EXPECT_EQ(Mat(Li.template triangularView<Eigen::StrictlyUpper>()), Mat::Zero());
-    EXPECT_LT(rel(Li, Mat(Lc.inverse())), 1e-12) << "lower_inverse";
+    Mat T2, T_inv;
+    ASSERT_EQ(inverse_cholesky_factor(M, T2, &T_inv), Status::kOk);
+    EXPECT_EQ(T2, T);
+    EXPECT_EQ(Mat(T_inv.template triangularView<Eigen::StrictlyUpper>()), Mat::Zero());
+    EXPECT_LT(rel(T_inv, Mat(T.inverse())), 1e-12) << "inverse_cholesky_factor's T^{-1}";
+    EXPECT_LT(rel(lower_times(T_inv, b), Vec(T_inv * b)), 1e-14) << "lower_times";
   }
   // Not positive definite: both factorizations refuse it, as LLT does.
   Mat M = test::random_spd<N>(rng, 0.1, 10.0);

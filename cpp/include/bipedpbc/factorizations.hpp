@@ -77,9 +77,11 @@ typename Ldlt<N>::Vec ldlt_solve(const Ldlt<N>& f, const typename Ldlt<N>::Vec& 
 /// T lower triangular with M^{-1} = T T', for an N x N SPD M (only its upper triangle is read).
 /// With P the index reversal, P M P = L L' (ordinary Cholesky), so M = U U' with U = P L P upper
 /// triangular, and M^{-1} = U^{-T} U^{-1}: T = U^{-T}. U is computed directly (Eigen::LLT's
-/// algorithm on P M P, with its pivot test), then inverted.
+/// algorithm on P M P, with its pivot test), then inverted. With T_inv, T^{-1} = U' as well (free:
+/// it is the factor).
 template <int N>
-Status inverse_cholesky_factor(const Eigen::Matrix<double, N, N>& M, Eigen::Matrix<double, N, N>& T) noexcept {
+Status inverse_cholesky_factor(const Eigen::Matrix<double, N, N>& M, Eigen::Matrix<double, N, N>& T,
+                               Eigen::Matrix<double, N, N>* T_inv = nullptr) noexcept {
   Eigen::Matrix<double, N, N> U;  // upper triangle only
 #pragma GCC unroll 8
   for (int k = N - 1; k >= 0; --k) {
@@ -112,27 +114,39 @@ Status inverse_cholesky_factor(const Eigen::Matrix<double, N, N>& M, Eigen::Matr
       T(j, i) = -y * d;
     }
   }
+  if (T_inv) *T_inv = U.transpose().template triangularView<Eigen::Lower>();
   return T.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 
-/// Inverse of an N x N lower-triangular L with a nonzero diagonal (lower triangular too), by
-/// forward substitution.
+/// L x for an N x N lower-triangular L (its strict upper triangle is not read): Eigen's
+/// triangular product goes through a general out-of-line kernel, several times dearer at this size.
 template <int N>
-Eigen::Matrix<double, N, N> lower_inverse(const Eigen::Matrix<double, N, N>& L) noexcept {
-  Eigen::Matrix<double, N, N> X = Eigen::Matrix<double, N, N>::Zero();
-  const Eigen::Matrix<double, N, 1> d = L.diagonal().cwiseInverse();
+Eigen::Matrix<double, N, 1> lower_times(const Eigen::Matrix<double, N, N>& L,
+                                        const Eigen::Matrix<double, N, 1>& x) noexcept {
+  Eigen::Matrix<double, N, 1> y;
 #pragma GCC unroll 8
-  for (int j = 0; j < N; ++j) {
-    X(j, j) = d[j];
+  for (int r = 0; r < N; ++r) {
+    double v = 0.0;
 #pragma GCC unroll 8
-    for (int i = j + 1; i < N; ++i) {
-      double y = 0.0;
-#pragma GCC unroll 8
-      for (int m = j; m < i; ++m) y += L(i, m) * X(m, j);
-      X(i, j) = -y * d[i];
-    }
+    for (int c = 0; c <= r; ++c) v += L(r, c) * x[c];
+    y[r] = v;
   }
-  return X;
+  return y;
+}
+
+/// L' x for an N x N lower-triangular L (its strict upper triangle is not read).
+template <int N>
+Eigen::Matrix<double, N, 1> lower_transpose_times(const Eigen::Matrix<double, N, N>& L,
+                                                  const Eigen::Matrix<double, N, 1>& x) noexcept {
+  Eigen::Matrix<double, N, 1> y;
+#pragma GCC unroll 8
+  for (int c = 0; c < N; ++c) {
+    double v = 0.0;
+#pragma GCC unroll 8
+    for (int r = c; r < N; ++r) v += L(r, c) * x[r];
+    y[c] = v;
+  }
+  return y;
 }
 
 }  // namespace bipedpbc

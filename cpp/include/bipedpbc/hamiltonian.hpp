@@ -24,6 +24,7 @@ struct PhForm {
 template <int N>
 struct BasicPhRate {
   MatN<N> T;       ///< lower triangular, M^{-1} = T T'
+  MatN<N> T_inv;   ///< T^{-1} (lower triangular), M = T^{-T} T^{-1}
   MatN<N> dT_dt;   ///< dT/dt along dq (lower triangular)
   MatN<N> S;       ///< skew-symmetric gyroscopic matrix S(q, p)
   VecN<N> grad_V;  ///< dV/dq
@@ -67,8 +68,8 @@ Status ph_form_from_velocity(const Model& model, const VecQ& q, const VecQ& dq, 
 /// The same from terms already evaluated at q (with kMass, kSineWeights and kGravity).
 Status ph_form_at(const ModelTerms& terms, const VecQ& dq, PhForm& form, VecQ& p) noexcept;
 
-/// T, dT/dt, S and grad V at (q, dq) from terms evaluated there (kMass, kSineWeights, kGravity),
-/// and the momenta p = T^{-1} dq.
+/// T, T^{-1}, dT/dt, S and grad V at (q, dq) from terms evaluated there (kMass, kSineWeights,
+/// kGravity), and the momenta p = T^{-1} dq.
 Status ph_rate_at(const ModelTerms& terms, const VecQ& dq, PhRate& form, VecQ& p) noexcept;
 
 inline PhPartition partition(const PhForm& form) noexcept { return partition<kDof>(form.T, form.S); }

@@ -56,7 +56,7 @@ template <int N>
 Status ida_pbc_law(const BasicVirtualConstraints<N>& c, const MatN<N - 1>& R1, const MatN<N - 1>& R2,
                    const BasicModelTerms<N>& m, const BasicPhRate<N>& f, const VecN<N>& p, const VecN<N>& q,
                    const VecN<N>& dq, BasicControlOutput<N>& out) noexcept;
-/// [6]'s passivity-based HZD law (terms: kTheta, kBias, kMassFactor, kMassRate).
+/// [6]'s passivity-based HZD law (terms: kTheta, kBias, kMass, kMassRate).
 template <int N>
 Status passivity_hzd_law(const BasicVirtualConstraints<N>& c, const MatN<N - 1>& Kp, const MatN<N - 1>& Kd,
                          const BasicModelTerms<N>& m, const VecN<N>& q, const VecN<N>& dq,
@@ -144,7 +144,7 @@ class PassivityHzd final : public OutputGainLaw {
  public:
   Status compute_at(const ModelTerms& terms, const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept override;
   unsigned terms_needed() const noexcept override {
-    return ModelTerms::kTheta | ModelTerms::kBias | ModelTerms::kMassFactor | ModelTerms::kMassRate;
+    return ModelTerms::kTheta | ModelTerms::kBias | ModelTerms::kMass | ModelTerms::kMassRate;
   }
   const char* name() const noexcept override { return "pbc"; }
 };

@@ -154,6 +154,8 @@ class Model {
   VecQ gravity_vector_at(const LinkTrig& t) const noexcept;
   /// C dq + G.
   VecQ bias_forces_at(const LinkTrig& t, const VecQ& dq) const noexcept;
+  /// The same with the sine weights Sd = sine_weights(t) at hand.
+  VecQ bias_forces_at(const LinkTrig& t, const MatQ& Sd, const VecQ& dq) const noexcept;
   /// m_total times the CoM acceleration, and the stance force m_total (c'' + g e_z).
   Vec2 weighted_com_acceleration_at(const LinkTrig& t, const VecQ& dq, const VecQ& ddq) const noexcept;
   Vec2 stance_force_at(const LinkTrig& t, const VecQ& dq, const VecQ& ddq) const noexcept;

@@ -25,14 +25,11 @@ Status check_gain(const MatN<R>& K) noexcept {
 }
 
 namespace {
-// Solves (K0 - c g') u = r, the rank-one-updated system of the implicit laws, by the
-// Sherman-Morrison formula given K0^{-1}: with a = K0^{-1} r and b = K0^{-1} c, g'u solves
-// g'u = g'a + (g'b)(g'u). A singular system gives a non-finite u (kNotFinite).
+// The solution of (K0 - c g') u = r, the rank-one-updated system of the implicit laws, by the
+// Sherman-Morrison formula from a = K0^{-1} r and b = K0^{-1} c: g'u solves g'u = g'a + (g'b)(g'u).
+// A singular system gives a non-finite u (kNotFinite).
 template <int R>
-Status solve_rank_one(const MatN<R>& K0_inv, const VecN<R>& c, const VecN<R>& g, const VecN<R>& r,
-                      VecN<R>& u) noexcept {
-  const VecN<R> a = K0_inv * r;
-  const VecN<R> b = K0_inv * c;
+Status rank_one_solution(const VecN<R>& a, const VecN<R>& b, const VecN<R>& g, VecN<R>& u) noexcept {
   u = a + b * (g.dot(a) / (1.0 - g.dot(b)));
   return u.allFinite() ? Status::kOk : Status::kNotFinite;
 }
@@ -49,46 +46,49 @@ Status ida_pbc_law(const BasicVirtualConstraints<N>& c_, const MatN<N - 1>& R1_,
   constexpr int na = N - 1, iu = N - 1;
   VecA hd, dhd, ddhd;
   constraint_outputs<N>(c_, q, dq, m, out, hd, dhd, ddhd);
+  // T is lower triangular, so T_aa^{-1} = (T^{-1})_aa: Li below. Every product with T_aa, Li and
+  // dT_aa/dt is triangular.
   const MatA Taa = f.T.template topLeftCorner<na, na>();
-  const MatA Taa_inv = lower_inverse(Taa);  // top-left block of T^{-1}
-  const BasicPhPartition<N> part = partition<N>(f);
+  const MatA Li = f.T_inv.template topLeftCorner<na, na>();
+  const MatA dTaa = f.dT_dt.template topLeftCorner<na, na>();
 
   // Errors (paper §III-B): q~ = q_a - q_d, p~ = p_a - T_aa^{-1} dq_d.
   const VecA dqd = dhd * m.dtheta;
-  const VecA pd = Taa_inv * dqd;
+  const VecA pd = lower_times(Li, dqd);
   const VecA& q_tilde = out.y;
   out.q_tilde = q_tilde;
   out.p_tilde = p.template head<na>() - pd;
   const VecA& p_tilde = out.p_tilde;
   const VecA R1q = R1_ * q_tilde;
-  const VecA TinvR1q = Taa_inv * R1q;
+  const VecA TinvR1q = lower_times(Li, R1q);
   out.w2 = TinvR1q + p_tilde;
-
-  // d/dt T_aa^{-1} = -T_aa^{-1} dT_aa/dt T_aa^{-1} enters only as applied to dq_d - R1 q~, and
-  // T_aa^{-1} dq_d = p_d, T_aa^{-1} R1 q~ are at hand: two matrix-vector products, no matrix.
-  const MatA dTaa = f.dT_dt.template topLeftCorner<na, na>();
-  const VecA dTinv_dqd_R1q = -Taa_inv * (dTaa * (pd - TinvR1q));
+  const VecA R2w2 = R2_ * out.w2;
+  const VecA e = pd - TinvR1q;  // T_aa^{-1} (dq_d - R1 q~)
 
   // ddtheta = ddtheta0 + g' u, from ddq = M^{-1}(B u - N) with M^{-1} = T T' and N = C dq + G.
-  const VecN<N> Minv_grad = f.T * (f.T.transpose() * m.theta_grad);
+  const VecN<N> Minv_grad = lower_times(f.T, lower_transpose_times(f.T, m.theta_grad));
   const double ddtheta0 = m.theta_curvature - Minv_grad.dot(m.bias);
   const VecA g = Minv_grad.template head<na>();
-  // dp_d = d/dt(T_aa^{-1}) dq_d + T_aa^{-1} (h_d'' dtheta^2 + h_d' ddtheta); here without its first
-  // term (in dTinv_dqd_R1q).
-  const VecA c = Taa_inv * dhd;  // coefficient of ddtheta in dp_d
-  const VecA dpd0 = Taa_inv * (ddhd * (m.dtheta * m.dtheta)) + c * ddtheta0;
+  const VecA c = lower_times(Li, dhd);  // coefficient of ddtheta in dp_d
 
   // (18): v_c = T_au dV/dq_u - S_au p_u.
+  const BasicPhPartition<N> part = partition<N>(f);
   out.v_c = part.T_au * f.grad_V[iu] - part.S_au * p[iu];
-  // (21), without its ddtheta part (in c g' u):
-  const VecA vt0 = dTinv_dqd_R1q + dpd0 - part.S_aa * pd - Taa.transpose() * (q_tilde - f.grad_V.template head<na>()) +
-                   (part.S_aa - R2_) * TinvR1q - Taa_inv * (R1_ * (Taa * p_tilde)) - R2_ * p_tilde;
-  // T_aa' u = v_c + vt0 + c (g' u)
-  const Status s = solve_rank_one<na>(Taa_inv.transpose(), c, g, out.v_c + vt0, out.u);
+  // (21), without its ddtheta part (in c g' u). Its terms with T_aa^{-1} in front share one product:
+  //   d/dt(T_aa^{-1}) (dq_d - R1 q~) = -T_aa^{-1} dT_aa/dt e (d/dt T_aa^{-1} = -T_aa^{-1} dT_aa/dt T_aa^{-1}),
+  //   dp_d without its first term = T_aa^{-1} (h_d'' dtheta^2 + h_d' ddtheta0), and -T_aa^{-1} R1 T_aa p~;
+  // and -S_aa p_d + S_aa T_aa^{-1} R1 q~ = -S_aa e, -R2 (T_aa^{-1} R1 q~ + p~) = -R2 w2.
+  const VecA under_Li = -lower_times(dTaa, e) + ddhd * (m.dtheta * m.dtheta) + dhd * ddtheta0 -
+                        R1_ * lower_times(Taa, p_tilde);
+  const VecA vt0 = lower_times(Li, under_Li) - part.S_aa * e -
+                   lower_transpose_times(Taa, VecA(q_tilde - f.grad_V.template head<na>())) - R2w2;
+  // T_aa' u = v_c + vt0 + c (g' u): u = T_aa^{-T} (v_c + vt0) + T_aa^{-T} c (g' u), and T_aa^{-T} = Li'.
+  const Status s = rank_one_solution<na>(lower_transpose_times(Li, VecA(out.v_c + vt0)), lower_transpose_times(Li, c),
+                                         g, out.u);
   if (s != Status::kOk) return s;
-  out.v_t = Taa.transpose() * out.u - out.v_c;
+  out.v_t = lower_transpose_times(Taa, out.u) - out.v_c;
   out.lyapunov = 0.5 * (q_tilde.squaredNorm() + out.w2.squaredNorm());
-  out.lyapunov_rate = -q_tilde.dot(R1q) - out.w2.dot(R2_ * out.w2);
+  out.lyapunov_rate = -q_tilde.dot(R1q) - out.w2.dot(R2w2);
   return Status::kOk;
 }
 
@@ -101,7 +101,6 @@ Status passivity_hzd_law(const BasicVirtualConstraints<N>& c_, const MatN<N - 1>
   using VecA = VecN<N - 1>;
   using MatA = MatN<N - 1>;
   constexpr int na = N - 1, iu = N - 1;
-  if (!m.mass_factored) return Status::kNotPositiveDefinite;
   const MatN<N>& M = m.M;
   const VecN<N>& Nv = m.bias;
 
@@ -121,12 +120,18 @@ Status passivity_hzd_law(const BasicVirtualConstraints<N>& c_, const MatN<N - 1>
   VecA hd, dhd, ddhd;
   constraint_outputs<N>(c_, q, dq, m, out, hd, dhd, ddhd);
   const VecA &y = out.y, &dy = out.dy;
-  const VecN<N> Minv_grad = m.solve(m.theta_grad);
-  const double ddtheta0 = m.theta_curvature - Minv_grad.dot(Nv);
-  const VecA g = Minv_grad.template head<na>();
+  // ddtheta = ddtheta0 + g' u without factoring M: as for IO-linearization (below), the unactuated
+  // row gives ddtheta = gamma' ddq_a + d0, and (5) gives ddq_a = Mbar^{-1} (u - Nbar), so
+  // g = Mbar^{-1} gamma (the Schur complement's 4 x 4 solve) and ddtheta0 = d0 - g' Nbar.
+  Ldlt<na> Mbar_factor;  // M is positive definite iff M_uu > 0 and Mbar is
+  if (!(Muu > 0.0) || !ldlt(Mbar, Mbar_factor)) return Status::kNotPositiveDefinite;
+  const double grad_u = m.theta_grad[iu];
+  const VecA gamma = m.theta_grad.template head<na>() - Mau * (grad_u / Muu);
+  const VecA g = ldlt_solve(Mbar_factor, gamma);
+  const double ddtheta0 = m.theta_curvature - grad_u * Nv[iu] / Muu - g.dot(Nbar);
   // hdd_d = h_d'' dtheta^2 + h_d' (ddtheta0 + g' u): u = r + (Mbar h_d') g' u.
   const VecA r = Mbar * (ddhd * (m.dtheta * m.dtheta) + dhd * ddtheta0) - Kp_ * y - (L + Kd_) * dy + Nbar;
-  const Status s = solve_rank_one<na>(MatA::Identity(), Mbar * dhd, g, r, out.u);
+  const Status s = rank_one_solution<na>(r, Mbar * dhd, g, out.u);
   if (s != Status::kOk) return s;
   out.lyapunov = 0.5 * dy.dot(Mbar * dy) + 0.5 * y.dot(Kp_ * y);
   out.lyapunov_rate = -dy.dot(Kd_ * dy);

@@ -320,8 +320,11 @@ VecQ Model::gravity_vector_at(const LinkTrig& t) const noexcept {
 }
 
 VecQ Model::bias_forces_at(const LinkTrig& t, const VecQ& dq) const noexcept {
-  return angles_transpose(sine_weights(t) * angles(dq).cwiseAbs2() -
-                          params_.gravity * b_.cwiseProduct(t.s));
+  return bias_forces_at(t, sine_weights(t), dq);
+}
+
+VecQ Model::bias_forces_at(const LinkTrig& t, const MatQ& Sd, const VecQ& dq) const noexcept {
+  return angles_transpose(Sd * angles(dq).cwiseAbs2() - params_.gravity * b_.cwiseProduct(t.s));
 }
 
 ModelTerms Model::terms(const VecQ& q, const VecQ& dq, unsigned need) const noexcept {
@@ -334,11 +337,15 @@ ModelTerms Model::terms(const VecQ& q, const VecQ& dq, unsigned need) const noex
     m.dtheta = th.grad.dot(dq);
     m.theta_curvature = th.curvature;
   }
-  if (need & ModelTerms::kBias) m.bias = bias_forces_at(m.trig, dq);
+  if (need & ModelTerms::kSineWeights) {
+    m.Sd = sine_weights(m.trig);
+    if (need & ModelTerms::kBias) m.bias = bias_forces_at(m.trig, m.Sd, dq);  // the same weights
+  } else if (need & ModelTerms::kBias) {
+    m.bias = bias_forces_at(m.trig, dq);
+  }
   if (need & ModelTerms::kMass) m.M = mass_matrix_at(m.trig);
   if ((need & ModelTerms::kMassFactor) == ModelTerms::kMassFactor) m.mass_factored = ldlt(m.M, m.mass_factor);
   if (need & ModelTerms::kMassRate) m.dM = mass_matrix_rate_at(m.trig, dq);
-  if (need & ModelTerms::kSineWeights) m.Sd = sine_weights(m.trig);
   if (need & ModelTerms::kGravity) m.gravity = gravity_vector_at(m.trig);
   return m;
 }
