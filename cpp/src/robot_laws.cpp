@@ -12,7 +12,7 @@ const char* const kNames[] = {"ida-pbc", "pbc", "io-lin", "pd"};
 template <int N>
 RobotLaw<N>::RobotLaw(const RobotModel<N>& model, const BasicVirtualConstraints<N>& constraints,
                       const std::string& law, const Gain& gain1, const Gain& gain2)
-    : model_(model), constraints_(constraints), gain1_(gain1), gain2_(gain2) {
+    : model_(model), constraints_(constraints), outputs_(constraints), gain1_(gain1), gain2_(gain2) {
   int k = 0;
   while (k < 4 && law != kNames[k]) ++k;
   if (k == 4) throw Error("unknown control law '" + law + "': the laws are ida-pbc, pbc, io-lin and pd");
@@ -46,11 +46,11 @@ Status RobotLaw<N>::compute(const Vec& q, const Vec& dq, Output& out) const noex
       BasicPhRate<N> f;
       Vec p;
       if (const Status s = RobotModel<N>::ph_rate_at(model_, m, dq, f, p); s != Status::kOk) return s;
-      return ida_pbc_law<N>(constraints_, gain1_, gain2_, m, f, p, q, dq, out);
+      return ida_pbc_law<N>(outputs_, gain1_, gain2_, m, f, p, q, dq, out);
     }
-    case Kind::kPassivityHzd: return passivity_hzd_law<N>(constraints_, gain1_, gain2_, m, q, dq, out);
-    case Kind::kIoLinearization: return io_linearization_law<N>(constraints_, gain1_, gain2_, m, q, dq, out);
-    case Kind::kOutputPd: return output_pd_law<N>(constraints_, gain1_, gain2_, m, q, dq, out);
+    case Kind::kPassivityHzd: return passivity_hzd_law<N>(outputs_, gain1_, gain2_, m, q, dq, out);
+    case Kind::kIoLinearization: return io_linearization_law<N>(outputs_, gain1_, gain2_, m, q, dq, out);
+    case Kind::kOutputPd: return output_pd_law<N>(outputs_, gain1_, gain2_, m, q, dq, out);
   }
   return Status::kInvalidArgument;
 }

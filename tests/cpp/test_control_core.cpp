@@ -24,6 +24,37 @@ std::vector<VecX> walk_states() {
   return states;
 }
 
+// The laws' h_d (the Bezier polynomials in the powers of the phase) against desired()'s
+// Bernstein sums, over and beyond a step, for every compiled size.
+template <int N>
+void expect_output_polynomial_is_the_bezier_polynomial() {
+  Random rng;
+  for (int n = 0; n < 20; ++n) {
+    BasicVirtualConstraints<N> c;
+    for (int k = 0; k <= kBezierDegree; ++k)
+      for (int i = 0; i < N - 1; ++i) c.alpha(i, k) = rng.uniform(-1.5, 1.5);
+    c.theta_plus = rng.uniform(-0.4, -0.1);
+    c.theta_minus = rng.uniform(0.1, 0.4);
+    const BasicOutputPolynomial<N> h(c);
+    const double inv_span = 1.0 / (c.theta_minus - c.theta_plus);
+    for (int j = 0; j <= 40; ++j) {
+      const double theta = c.theta_plus + (j / 40.0 * 1.2 - 0.1) * (c.theta_minus - c.theta_plus);
+      VecN<N - 1> a0, a1, a2, b0, b1, b2;
+      c.desired(theta, a0, a1, a2);
+      h.desired(theta, b0, b1, b2);
+      EXPECT_LT((a0 - b0).cwiseAbs().maxCoeff(), 1e-12) << "h_d, N = " << N;
+      EXPECT_LT((a1 - b1).cwiseAbs().maxCoeff(), 1e-12 * inv_span) << "h_d', N = " << N;
+      EXPECT_LT((a2 - b2).cwiseAbs().maxCoeff(), 1e-11 * inv_span * inv_span) << "h_d'', N = " << N;
+    }
+  }
+}
+
+TEST(ControlCore, TheLawsOutputPolynomialIsTheBezierPolynomial) {
+  expect_output_polynomial_is_the_bezier_polynomial<3>();
+  expect_output_polynomial_is_the_bezier_polynomial<5>();
+  expect_output_polynomial_is_the_bezier_polynomial<7>();
+}
+
 TEST(ControlCore, TheExportedTableIsTheShippedGait) {
   for (int r = 0; r < kActuated; ++r)
     for (int k = 0; k <= kBezierDegree; ++k) EXPECT_EQ(rabbit_constraints.alpha[r][k], gait().alpha(r, k));

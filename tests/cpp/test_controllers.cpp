@@ -359,7 +359,10 @@ TEST(IoLinearization, OutputDynamicsAreExactlyTheLinearPd) {
     const VecU ddy = ddq.head<kActuated>() - t.ddhd * t.dtheta * t.dtheta - t.dhd * ddtheta;
     const VecU target = -kKpIol * y - kKdIol * dy;
     EXPECT_LT((ddy - target).cwiseAbs().maxCoeff(), 1e-8 * std::max(1.0, target.cwiseAbs().maxCoeff()));
-    EXPECT_NEAR(out.lyapunov, y.squaredNorm(), 1e-12 * y.squaredNorm());
+    // The law's y is q_a - h_d with h_d from its own polynomial: equal to ours to the rounding of
+    // q_a and h_d (absolute, since y is their small difference), and its value is |y|^2.
+    EXPECT_LT((out.y - y).cwiseAbs().maxCoeff(), 1e-14);
+    EXPECT_NEAR(out.lyapunov, out.y.squaredNorm(), 1e-15 * out.y.squaredNorm());
   }
 }
 

@@ -65,8 +65,38 @@ struct BasicVirtualConstraints {
 };
 using VirtualConstraints = BasicVirtualConstraints<kDof>;
 
+/// h_d(theta) as a control step evaluates it: the Bezier polynomials rewritten in the powers of
+/// the phase s once, so that h_d, h_d' and h_d'' are three Horner sums (a fraction of the
+/// Bernstein sums of desired()). A law builds it from its constraints when it is set up; it
+/// agrees with BasicVirtualConstraints::desired to rounding.
+template <int N>
+struct BasicOutputPolynomial {
+  using Outputs = VecN<N - 1>;
+  Eigen::Matrix<double, N - 1, kBezierDegree + 1> p0 = decltype(p0)::Zero();  ///< h_d = sum_k p0_k s^k
+  Eigen::Matrix<double, N - 1, kBezierDegree> p1 = decltype(p1)::Zero();      ///< h_d' = sum_k p1_k s^k
+  Eigen::Matrix<double, N - 1, kBezierDegree - 1> p2 = decltype(p2)::Zero();  ///< h_d'' = sum_k p2_k s^k
+  double theta_plus = 0.0, inv_span = 0.0;
+
+  BasicOutputPolynomial() noexcept = default;
+  explicit BasicOutputPolynomial(const BasicVirtualConstraints<N>& c) noexcept;
+  /// h_d(theta) and its first and second derivatives with respect to theta.
+  void desired(double theta, Outputs& hd, Outputs& dhd, Outputs& ddhd) const noexcept {
+    const double s = (theta - theta_plus) * inv_span;
+    hd = p0.col(kBezierDegree);
+    for (int k = kBezierDegree - 1; k >= 0; --k) hd = hd * s + p0.col(k);
+    dhd = p1.col(kBezierDegree - 1);
+    for (int k = kBezierDegree - 2; k >= 0; --k) dhd = dhd * s + p1.col(k);
+    ddhd = p2.col(kBezierDegree - 2);
+    for (int k = kBezierDegree - 3; k >= 0; --k) ddhd = ddhd * s + p2.col(k);
+  }
+};
+using OutputPolynomial = BasicOutputPolynomial<kDof>;
+
 extern template struct BasicVirtualConstraints<3>;
 extern template struct BasicVirtualConstraints<5>;
 extern template struct BasicVirtualConstraints<7>;
+extern template struct BasicOutputPolynomial<3>;
+extern template struct BasicOutputPolynomial<5>;
+extern template struct BasicOutputPolynomial<7>;
 
 }  // namespace bipedpbc

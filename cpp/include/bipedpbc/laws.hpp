@@ -37,11 +37,15 @@ struct BasicControlOutput {
 using ControlOutput = BasicControlOutput<kDof>;
 
 /// The outputs y = q_a - h_d and dy at (q, dq) from terms m (with kTheta); hd, dhd, ddhd receive
-/// h_d and its first two derivatives with respect to theta.
-template <int N>
-void constraint_outputs(const BasicVirtualConstraints<N>& c, const VecN<N>& q, const VecN<N>& dq,
-                        const BasicModelTerms<N>& m, BasicControlOutput<N>& out, VecN<N - 1>& hd, VecN<N - 1>& dhd,
-                        VecN<N - 1>& ddhd) noexcept;
+/// h_d and its first two derivatives with respect to theta, from h: BasicOutputPolynomial<N> (the
+/// laws') or BasicVirtualConstraints<N>.
+template <int N, class H>
+void constraint_outputs(const H& h, const VecN<N>& q, const VecN<N>& dq, const BasicModelTerms<N>& m,
+                        BasicControlOutput<N>& out, VecN<N - 1>& hd, VecN<N - 1>& dhd, VecN<N - 1>& ddhd) noexcept {
+  h.desired(m.theta, hd, dhd, ddhd);
+  out.y = q.template head<N - 1>() - hd;
+  out.dy = dq.template head<N - 1>() - dhd * m.dtheta;
+}
 
 /// kOk if K is finite (else kNotFinite), symmetric (else kInvalidArgument) and positive definite
 /// (else kNotPositiveDefinite).
@@ -49,26 +53,26 @@ template <int R>
 Status check_gain(const MatN<R>& K) noexcept;
 
 // The laws' equations for a robot with N coordinates, from the model's terms at (q, dq) (and,
-// for IDA-PBC, its pH form there and the momenta p): written once, for RABBIT's Law classes below
+// for IDA-PBC, its pH form there and the momenta p) and h_d as a polynomial: written once, for RABBIT's Law classes below
 // and for RobotLaw<N> (robot_laws.hpp). Compiled for N = 3, 5, 7 (laws.cpp).
 /// The paper's IDA-PBC law v = v_c + v_t, eqs. (18) and (21) (terms: kTheta, kBias).
 template <int N>
-Status ida_pbc_law(const BasicVirtualConstraints<N>& c, const MatN<N - 1>& R1, const MatN<N - 1>& R2,
+Status ida_pbc_law(const BasicOutputPolynomial<N>& h, const MatN<N - 1>& R1, const MatN<N - 1>& R2,
                    const BasicModelTerms<N>& m, const BasicPhRate<N>& f, const VecN<N>& p, const VecN<N>& q,
                    const VecN<N>& dq, BasicControlOutput<N>& out) noexcept;
 /// [6]'s passivity-based HZD law (terms: kTheta, kBias, kMass, kMassRate).
 template <int N>
-Status passivity_hzd_law(const BasicVirtualConstraints<N>& c, const MatN<N - 1>& Kp, const MatN<N - 1>& Kd,
+Status passivity_hzd_law(const BasicOutputPolynomial<N>& h, const MatN<N - 1>& Kp, const MatN<N - 1>& Kd,
                          const BasicModelTerms<N>& m, const VecN<N>& q, const VecN<N>& dq,
                          BasicControlOutput<N>& out) noexcept;
 /// Input-output linearization (terms: kTheta, kBias, kMass).
 template <int N>
-Status io_linearization_law(const BasicVirtualConstraints<N>& c, const MatN<N - 1>& Kp, const MatN<N - 1>& Kd,
+Status io_linearization_law(const BasicOutputPolynomial<N>& h, const MatN<N - 1>& Kp, const MatN<N - 1>& Kd,
                             const BasicModelTerms<N>& m, const VecN<N>& q, const VecN<N>& dq,
                             BasicControlOutput<N>& out) noexcept;
 /// The output PD (terms: kTheta).
 template <int N>
-Status output_pd_law(const BasicVirtualConstraints<N>& c, const MatN<N - 1>& Kp, const MatN<N - 1>& Kd,
+Status output_pd_law(const BasicOutputPolynomial<N>& h, const MatN<N - 1>& Kp, const MatN<N - 1>& Kd,
                      const BasicModelTerms<N>& m, const VecN<N>& q, const VecN<N>& dq,
                      BasicControlOutput<N>& out) noexcept;
 
@@ -105,6 +109,7 @@ class Law {
 
   Model model_;
   VirtualConstraints constraints_;
+  OutputPolynomial outputs_;  // h_d of constraints_, as the control step evaluates it
   bool ready_ = false;
 };
 

@@ -34,6 +34,7 @@ class RobotLaw {
   enum class Kind { kIdaPbc, kPassivityHzd, kIoLinearization, kOutputPd };
   RobotModel<N> model_;
   BasicVirtualConstraints<N> constraints_;
+  BasicOutputPolynomial<N> outputs_;  // h_d of constraints_, as the laws evaluate it
   Kind kind_;
   Gain gain1_, gain2_;
   unsigned needs_;

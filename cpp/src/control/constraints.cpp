@@ -41,6 +41,26 @@ void BasicVirtualConstraints<N>::desired(double theta, Outputs& hd, Outputs& dhd
 }
 
 template <int N>
+BasicOutputPolynomial<N>::BasicOutputPolynomial(const BasicVirtualConstraints<N>& c) noexcept
+    : theta_plus(c.theta_plus), inv_span(1.0 / (c.theta_minus - c.theta_plus)) {
+  // sum_k alpha_k C(6,k) s^k (1-s)^(6-k) = sum_m C(6,m) (Delta^m alpha)_0 s^m, with the forward
+  // differences (Delta^m alpha)_0 = sum_k (-1)^(m-k) C(m,k) alpha_k.
+  constexpr int n = kBezierDegree;
+  double binomial[n + 1][n + 1] = {};
+  for (int m = 0; m <= n; ++m) {
+    binomial[m][0] = binomial[m][m] = 1.0;
+    for (int k = 1; k < m; ++k) binomial[m][k] = binomial[m - 1][k - 1] + binomial[m - 1][k];
+  }
+  for (int m = 0; m <= n; ++m) {
+    VecN<N - 1> d = VecN<N - 1>::Zero();
+    for (int k = 0; k <= m; ++k) d += ((m - k) % 2 ? -1.0 : 1.0) * binomial[m][k] * c.alpha.col(k);
+    p0.col(m) = binomial[n][m] * d;
+  }
+  for (int k = 0; k < n; ++k) p1.col(k) = (k + 1) * inv_span * p0.col(k + 1);
+  for (int k = 0; k < n - 1; ++k) p2.col(k) = (k + 1) * inv_span * p1.col(k + 1);
+}
+
+template <int N>
 double BasicVirtualConstraints<N>::relabel_mismatch() const noexcept {
   return (alpha.col(0) - relabel_actuated<N - 1>(alpha.col(6))).cwiseAbs().maxCoeff();
 }
@@ -71,5 +91,8 @@ template BasicBezierValue<7> bezier<7>(const BasicBezierCoefficients<7>&, double
 template struct BasicVirtualConstraints<3>;
 template struct BasicVirtualConstraints<5>;
 template struct BasicVirtualConstraints<7>;
+template struct BasicOutputPolynomial<3>;
+template struct BasicOutputPolynomial<5>;
+template struct BasicOutputPolynomial<7>;
 
 }  // namespace bipedpbc

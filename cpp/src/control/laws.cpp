@@ -4,15 +4,6 @@
 
 namespace bipedpbc {
 
-template <int N>
-void constraint_outputs(const BasicVirtualConstraints<N>& c, const VecN<N>& q, const VecN<N>& dq,
-                        const BasicModelTerms<N>& m, BasicControlOutput<N>& out, VecN<N - 1>& hd, VecN<N - 1>& dhd,
-                        VecN<N - 1>& ddhd) noexcept {
-  c.desired(m.theta, hd, dhd, ddhd);
-  out.y = q.template head<N - 1>() - hd;
-  out.dy = dq.template head<N - 1>() - dhd * m.dtheta;
-}
-
 template <int R>
 Status check_gain(const MatN<R>& K) noexcept {
   if (!K.allFinite()) return Status::kNotFinite;
@@ -38,14 +29,14 @@ Status rank_one_solution(const VecN<R>& a, const VecN<R>& b, const VecN<R>& g, V
 // ---- IDA-PBC ----------------------------------------------------------------------------
 
 template <int N>
-Status ida_pbc_law(const BasicVirtualConstraints<N>& c_, const MatN<N - 1>& R1_, const MatN<N - 1>& R2_,
+Status ida_pbc_law(const BasicOutputPolynomial<N>& h_, const MatN<N - 1>& R1_, const MatN<N - 1>& R2_,
                    const BasicModelTerms<N>& m, const BasicPhRate<N>& f, const VecN<N>& p, const VecN<N>& q,
                    const VecN<N>& dq, BasicControlOutput<N>& out) noexcept {
   using VecA = VecN<N - 1>;
   using MatA = MatN<N - 1>;
   constexpr int na = N - 1, iu = N - 1;
   VecA hd, dhd, ddhd;
-  constraint_outputs<N>(c_, q, dq, m, out, hd, dhd, ddhd);
+  constraint_outputs<N>(h_, q, dq, m, out, hd, dhd, ddhd);
   // T is lower triangular, so T_aa^{-1} = (T^{-1})_aa: Li below. Every product with T_aa, Li and
   // dT_aa/dt is triangular.
   const MatA Taa = f.T.template topLeftCorner<na, na>();
@@ -95,7 +86,7 @@ Status ida_pbc_law(const BasicVirtualConstraints<N>& c_, const MatN<N - 1>& R1_,
 // ---- [6]: passivity-based HZD --------------------------------------------------------------
 
 template <int N>
-Status passivity_hzd_law(const BasicVirtualConstraints<N>& c_, const MatN<N - 1>& Kp_, const MatN<N - 1>& Kd_,
+Status passivity_hzd_law(const BasicOutputPolynomial<N>& h_, const MatN<N - 1>& Kp_, const MatN<N - 1>& Kd_,
                          const BasicModelTerms<N>& m, const VecN<N>& q, const VecN<N>& dq,
                          BasicControlOutput<N>& out) noexcept {
   using VecA = VecN<N - 1>;
@@ -118,7 +109,7 @@ Status passivity_hzd_law(const BasicVirtualConstraints<N>& c_, const MatN<N - 1>
   const MatA L = 0.5 * dMbar;
 
   VecA hd, dhd, ddhd;
-  constraint_outputs<N>(c_, q, dq, m, out, hd, dhd, ddhd);
+  constraint_outputs<N>(h_, q, dq, m, out, hd, dhd, ddhd);
   const VecA &y = out.y, &dy = out.dy;
   // ddtheta = ddtheta0 + g' u without factoring M: as for IO-linearization (below), the unactuated
   // row gives ddtheta = gamma' ddq_a + d0, and (5) gives ddq_a = Mbar^{-1} (u - Nbar), so
@@ -141,14 +132,14 @@ Status passivity_hzd_law(const BasicVirtualConstraints<N>& c_, const MatN<N - 1>
 // ---- input-output linearization -------------------------------------------------------------
 
 template <int N>
-Status io_linearization_law(const BasicVirtualConstraints<N>& c_, const MatN<N - 1>& Kp_, const MatN<N - 1>& Kd_,
+Status io_linearization_law(const BasicOutputPolynomial<N>& h_, const MatN<N - 1>& Kp_, const MatN<N - 1>& Kd_,
                             const BasicModelTerms<N>& m, const VecN<N>& q, const VecN<N>& dq,
                             BasicControlOutput<N>& out) noexcept {
   using VecA = VecN<N - 1>;
   using MatA = MatN<N - 1>;
   constexpr int na = N - 1, iu = N - 1;
   VecA hd, dhd, ddhd;
-  constraint_outputs<N>(c_, q, dq, m, out, hd, dhd, ddhd);
+  constraint_outputs<N>(h_, q, dq, m, out, hd, dhd, ddhd);
   // The unactuated row of M ddq + N = B u gives ddq_u = -(M_ua ddq_a + N_u) / M_uu, so
   // ddtheta = gamma' ddq_a + d0 with gamma = grad_a - M_au grad_u / M_uu and
   // d0 = curvature - grad_u N_u / M_uu. ddy = ddq_a - h_d'' dtheta^2 - h_d' ddtheta = v then asks
@@ -172,11 +163,11 @@ Status io_linearization_law(const BasicVirtualConstraints<N>& c_, const MatN<N -
 // ---- output PD ---------------------------------------------------------------------------------
 
 template <int N>
-Status output_pd_law(const BasicVirtualConstraints<N>& c_, const MatN<N - 1>& Kp_, const MatN<N - 1>& Kd_,
+Status output_pd_law(const BasicOutputPolynomial<N>& h_, const MatN<N - 1>& Kp_, const MatN<N - 1>& Kd_,
                      const BasicModelTerms<N>& m, const VecN<N>& q, const VecN<N>& dq,
                      BasicControlOutput<N>& out) noexcept {
   VecN<N - 1> hd, dhd, ddhd;
-  constraint_outputs<N>(c_, q, dq, m, out, hd, dhd, ddhd);
+  constraint_outputs<N>(h_, q, dq, m, out, hd, dhd, ddhd);
   out.u = -Kp_ * out.y - Kd_ * out.dy;
   // V = 1/2 dy' dy + 1/2 y' Kp y: a measure of the error, not a Lyapunov function of this law.
   out.lyapunov = 0.5 * (out.dy.squaredNorm() + out.y.dot(Kp_ * out.y));
@@ -185,20 +176,17 @@ Status output_pd_law(const BasicVirtualConstraints<N>& c_, const MatN<N - 1>& Kp
 }
 
 #define BIPEDPBC_LAWS(N)                                                                                          \
-  template void constraint_outputs<N>(const BasicVirtualConstraints<N>&, const VecN<N>&, const VecN<N>&,          \
-                                      const BasicModelTerms<N>&, BasicControlOutput<N>&, VecN<N - 1>&,             \
-                                      VecN<N - 1>&, VecN<N - 1>&) noexcept;                                        \
   template Status check_gain<N - 1>(const MatN<N - 1>&) noexcept;                                                  \
-  template Status ida_pbc_law<N>(const BasicVirtualConstraints<N>&, const MatN<N - 1>&, const MatN<N - 1>&,       \
+  template Status ida_pbc_law<N>(const BasicOutputPolynomial<N>&, const MatN<N - 1>&, const MatN<N - 1>&,       \
                                  const BasicModelTerms<N>&, const BasicPhRate<N>&, const VecN<N>&, const VecN<N>&, \
                                  const VecN<N>&, BasicControlOutput<N>&) noexcept;                                 \
-  template Status passivity_hzd_law<N>(const BasicVirtualConstraints<N>&, const MatN<N - 1>&, const MatN<N - 1>&, \
+  template Status passivity_hzd_law<N>(const BasicOutputPolynomial<N>&, const MatN<N - 1>&, const MatN<N - 1>&, \
                                        const BasicModelTerms<N>&, const VecN<N>&, const VecN<N>&,                  \
                                        BasicControlOutput<N>&) noexcept;                                           \
-  template Status io_linearization_law<N>(const BasicVirtualConstraints<N>&, const MatN<N - 1>&,                  \
+  template Status io_linearization_law<N>(const BasicOutputPolynomial<N>&, const MatN<N - 1>&,                  \
                                           const MatN<N - 1>&, const BasicModelTerms<N>&, const VecN<N>&,           \
                                           const VecN<N>&, BasicControlOutput<N>&) noexcept;                        \
-  template Status output_pd_law<N>(const BasicVirtualConstraints<N>&, const MatN<N - 1>&, const MatN<N - 1>&,     \
+  template Status output_pd_law<N>(const BasicOutputPolynomial<N>&, const MatN<N - 1>&, const MatN<N - 1>&,     \
                                    const BasicModelTerms<N>&, const VecN<N>&, const VecN<N>&,                      \
                                    BasicControlOutput<N>&) noexcept;
 BIPEDPBC_LAWS(3)
@@ -218,6 +206,7 @@ Status Law::init(const Model& model, const VirtualConstraints& constraints) noex
   if (constraints.check() != ConstraintProblem::kNone) return Status::kInvalidArgument;
   model_ = model;
   constraints_ = constraints;
+  outputs_ = OutputPolynomial(constraints);
   return Status::kOk;
 }
 
@@ -246,7 +235,7 @@ Status IdaPbc::compute_at(const ModelTerms& m, const VecQ& q, const VecQ& dq, Co
   VecQ p;
   const Status sf = ph_rate_at(m, dq, f, p);
   if (sf != Status::kOk) return sf;
-  return ida_pbc_law<kDof>(constraints_, R1_, R2_, m, f, p, q, dq, out);
+  return ida_pbc_law<kDof>(outputs_, R1_, R2_, m, f, p, q, dq, out);
 }
 
 // ---- [6]: passivity-based HZD --------------------------------------------------------------
@@ -259,7 +248,7 @@ Status OutputGainLaw::init(const Model& model, const VirtualConstraints& constra
 Status PassivityHzd::compute_at(const ModelTerms& m, const VecQ& q, const VecQ& dq,
                                 ControlOutput& out) const noexcept {
   if (!ready_) return Status::kNotInitialized;
-  return passivity_hzd_law<kDof>(constraints_, Kp_, Kd_, m, q, dq, out);
+  return passivity_hzd_law<kDof>(outputs_, Kp_, Kd_, m, q, dq, out);
 }
 
 // ---- input-output linearization -------------------------------------------------------------
@@ -267,14 +256,14 @@ Status PassivityHzd::compute_at(const ModelTerms& m, const VecQ& q, const VecQ& 
 Status IoLinearization::compute_at(const ModelTerms& m, const VecQ& q, const VecQ& dq,
                                    ControlOutput& out) const noexcept {
   if (!ready_) return Status::kNotInitialized;
-  return io_linearization_law<kDof>(constraints_, Kp_, Kd_, m, q, dq, out);
+  return io_linearization_law<kDof>(outputs_, Kp_, Kd_, m, q, dq, out);
 }
 
 // ---- output PD ---------------------------------------------------------------------------------
 
 Status OutputPd::compute_at(const ModelTerms& m, const VecQ& q, const VecQ& dq, ControlOutput& out) const noexcept {
   if (!ready_) return Status::kNotInitialized;
-  return output_pd_law<kDof>(constraints_, Kp_, Kd_, m, q, dq, out);
+  return output_pd_law<kDof>(outputs_, Kp_, Kd_, m, q, dq, out);
 }
 
 }  // namespace control
