@@ -279,7 +279,7 @@ Status RobotModel<N>::ph_rate_at(const RobotModel& model, const BasicModelTerms<
   f.grad_V = m.gravity;
   const Status s = inverse_cholesky_factor(m.M, f.T, &f.T_inv);
   if (s != Status::kOk) return s;
-  p = f.T_inv.template triangularView<Eigen::Lower>() * dq;
+  p = lower_times(f.T_inv, dq);
   std::array<Mat, N - 1> X;
   model.partials_and_gyroscopic(m.Sd, f.T, p, X, f.S);
   Mat Xdq = X[0] * dq[0];  // dT/dt = T sum_i X_i dq_i

@@ -304,8 +304,8 @@ TEST(Model, RotorInertiaIsReflectedOnTheActuatedJoints) {
   EXPECT_LT(error(diff, MatQ(expected.asDiagonal())), 1e-12);
 }
 
-// The hand-written factorizations of factorizations.hpp (M's L D L', T with M^{-1} = T T', the
-// triangular inverse) against Eigen's LLT and inverse, at both sizes the library uses them.
+// The hand-written factorizations of factorizations.hpp (M's L D L', T with M^{-1} = T T' and
+// T^{-1}, the triangular products) against Eigen's LLT and inverse, at both sizes the library uses them.
 template <int N>
 void expect_factorizations_match_eigen(std::uint32_t seed) {
   using Mat = Eigen::Matrix<double, N, N>;
@@ -332,7 +332,12 @@ void expect_factorizations_match_eigen(std::uint32_t seed) {
     EXPECT_EQ(T2, T);
     EXPECT_EQ(Mat(T_inv.template triangularView<Eigen::StrictlyUpper>()), Mat::Zero());
     EXPECT_LT(rel(T_inv, Mat(T.inverse())), 1e-12) << "inverse_cholesky_factor's T^{-1}";
-    EXPECT_LT(rel(lower_times(T_inv, b), Vec(T_inv * b)), 1e-14) << "lower_times";
+    // The triangular products read only the lower triangle: NaN above it must not reach them.
+    Mat T_nan = T_inv;
+    for (int c = 1; c < N; ++c)
+      for (int r = 0; r < c; ++r) T_nan(r, c) = std::nan("");
+    EXPECT_LT(rel(lower_times(T_nan, b), Vec(T_inv * b)), 1e-14) << "lower_times";
+    EXPECT_LT(rel(lower_transpose_times(T_nan, b), Vec(T_inv.transpose() * b)), 1e-14) << "lower_transpose_times";
   }
   // Not positive definite: both factorizations refuse it, as LLT does.
   Mat M = test::random_spd<N>(rng, 0.1, 10.0);

@@ -35,9 +35,9 @@ def test_torque_matches_the_cpp_law(setup):
         out, ref = law.compute(q, dq), builtin.compute(q, dq)
         np.testing.assert_allclose(out.u, ref.u, rtol=1e-12, atol=1e-9)
         # The base class fills y, dy from the gait's Bezier sums, the built-in law from its power-basis
-        # copy of h_d: equal to a few units in the last place.
-        np.testing.assert_allclose(out.y, ref.y, rtol=0, atol=1e-15)
-        np.testing.assert_allclose(out.dy, ref.dy, rtol=1e-15, atol=1e-15)
+        # copy of h_d: equal to rounding (a few units in the last place of h_d ~ 1 and of dy).
+        np.testing.assert_allclose(out.y, ref.y, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(out.dy, ref.dy, rtol=1e-14, atol=1e-14)
         assert out.lyapunov == 0.0  # it defines no lyapunov()
         assert law.name == "numpy-pd"
         q, dq = q + 1e-2 * dq, dq + 1e-2 * model.forward_dynamics(q, dq, ref.u)

@@ -237,8 +237,6 @@ struct BasicModelTerms : TermNeeds {
   MatN<N> M, dM, Sd;
   Ldlt<N> mass_factor;
   bool mass_factored = false;
-  /// M^{-1} b (with kMassFactor, when mass_factored).
-  VecN<N> solve(const VecN<N>& b) const noexcept { return ldlt_solve(mass_factor, b); }
 };
 
 }  // namespace bipedpbc
