@@ -24,6 +24,33 @@ Status rank_one_solution(const VecN<R>& a, const VecN<R>& b, const VecN<R>& g, V
   u = a + b * (g.dot(a) / (1.0 - g.dot(b)));
   return u.allFinite() ? Status::kOk : Status::kNotFinite;
 }
+
+// The unactuated row of M ddq + N = B u eliminated (paper eq. 5), as [6] and IO-linearization use
+// it: ddq_u = -(M_ua ddq_a + N_u) / M_uu, so Mbar ddq_a + Nbar = u with Mbar = M_aa - M_au M_ua / M_uu
+// and Nbar = N_a - M_au N_u / M_uu, and ddtheta = gamma' ddq_a + d0 with
+// gamma = grad_a - M_au grad_u / M_uu and d0 = curvature - grad_u N_u / M_uu.
+template <int N>
+struct UnactuatedReduction {
+  VecN<N - 1> Mau;
+  double Muu;
+  MatN<N - 1> Mbar;
+  VecN<N - 1> Nbar, gamma;
+  double d0;
+};
+
+template <int N>
+UnactuatedReduction<N> unactuated_reduction(const BasicModelTerms<N>& m) noexcept {
+  constexpr int na = N - 1, iu = N - 1;
+  UnactuatedReduction<N> r;
+  r.Mau = m.M.template block<na, 1>(0, iu);
+  r.Muu = m.M(iu, iu);
+  const double grad_u = m.theta_grad[iu];
+  r.Mbar = m.M.template topLeftCorner<na, na>() - r.Mau * r.Mau.transpose() / r.Muu;
+  r.Nbar = m.bias.template head<na>() - r.Mau * (m.bias[iu] / r.Muu);
+  r.gamma = m.theta_grad.template head<na>() - r.Mau * (grad_u / r.Muu);
+  r.d0 = m.theta_curvature - grad_u * m.bias[iu] / r.Muu;
+  return r;
+}
 }  // namespace
 
 // ---- IDA-PBC ----------------------------------------------------------------------------
@@ -92,14 +119,12 @@ Status passivity_hzd_law(const BasicOutputPolynomial<N>& h_, const MatN<N - 1>& 
   using VecA = VecN<N - 1>;
   using MatA = MatN<N - 1>;
   constexpr int na = N - 1, iu = N - 1;
-  const MatN<N>& M = m.M;
-  const VecN<N>& Nv = m.bias;
-
-  // (5): Mbar = M_aa - M_au M_ua / M_uu, Nbar = N_a - M_au N_u / M_uu.
-  const VecA Mau = M.template block<na, 1>(0, iu);
-  const double Muu = M(iu, iu);
-  const MatA Mbar = M.template topLeftCorner<na, na>() - Mau * Mau.transpose() / Muu;
-  const VecA Nbar = Nv.template head<na>() - Mau * (Nv[iu] / Muu);
+  // (5): Mbar, Nbar, and theta's acceleration from the unactuated row.
+  const UnactuatedReduction<N> red = unactuated_reduction<N>(m);
+  const VecA& Mau = red.Mau;
+  const double Muu = red.Muu;
+  const MatA& Mbar = red.Mbar;
+  const VecA& Nbar = red.Nbar;
   // dMbar/dt from dM/dt.
   const MatN<N>& dMt = m.dM;
   const VecA dMau = dMt.template block<na, 1>(0, iu);
@@ -111,15 +136,13 @@ Status passivity_hzd_law(const BasicOutputPolynomial<N>& h_, const MatN<N - 1>& 
   VecA hd, dhd, ddhd;
   constraint_outputs<N>(h_, q, dq, m, out, hd, dhd, ddhd);
   const VecA &y = out.y, &dy = out.dy;
-  // ddtheta = ddtheta0 + g' u without factoring M: as for IO-linearization (below), the unactuated
-  // row gives ddtheta = gamma' ddq_a + d0, and (5) gives ddq_a = Mbar^{-1} (u - Nbar), so
-  // g = Mbar^{-1} gamma (the Schur complement's 4 x 4 solve) and ddtheta0 = d0 - g' Nbar.
+  // ddtheta = ddtheta0 + g' u without factoring M: ddtheta = gamma' ddq_a + d0 and
+  // ddq_a = Mbar^{-1} (u - Nbar), so g = Mbar^{-1} gamma (the Schur complement's 4 x 4 solve)
+  // and ddtheta0 = d0 - g' Nbar.
   Ldlt<na> Mbar_factor;  // M is positive definite iff M_uu > 0 and Mbar is
   if (!(Muu > 0.0) || !ldlt(Mbar, Mbar_factor)) return Status::kNotPositiveDefinite;
-  const double grad_u = m.theta_grad[iu];
-  const VecA gamma = m.theta_grad.template head<na>() - Mau * (grad_u / Muu);
-  const VecA g = ldlt_solve(Mbar_factor, gamma);
-  const double ddtheta0 = m.theta_curvature - grad_u * Nv[iu] / Muu - g.dot(Nbar);
+  const VecA g = ldlt_solve(Mbar_factor, red.gamma);
+  const double ddtheta0 = red.d0 - g.dot(Nbar);
   // hdd_d = h_d'' dtheta^2 + h_d' (ddtheta0 + g' u): u = r + (Mbar h_d') g' u.
   const VecA r = Mbar * (ddhd * (m.dtheta * m.dtheta) + dhd * ddtheta0) - Kp_ * y - (L + Kd_) * dy + Nbar;
   const Status s = rank_one_solution<na>(r, Mbar * dhd, g, out.u);
@@ -136,25 +159,15 @@ Status io_linearization_law(const BasicOutputPolynomial<N>& h_, const MatN<N - 1
                             const BasicModelTerms<N>& m, const VecN<N>& q, const VecN<N>& dq,
                             BasicControlOutput<N>& out) noexcept {
   using VecA = VecN<N - 1>;
-  using MatA = MatN<N - 1>;
-  constexpr int na = N - 1, iu = N - 1;
   VecA hd, dhd, ddhd;
   constraint_outputs<N>(h_, q, dq, m, out, hd, dhd, ddhd);
-  // The unactuated row of M ddq + N = B u gives ddq_u = -(M_ua ddq_a + N_u) / M_uu, so
-  // ddtheta = gamma' ddq_a + d0 with gamma = grad_a - M_au grad_u / M_uu and
-  // d0 = curvature - grad_u N_u / M_uu. ddy = ddq_a - h_d'' dtheta^2 - h_d' ddtheta = v then asks
-  // (I - h_d' gamma') ddq_a = w, solved by Sherman-Morrison, and u = Mbar ddq_a + Nbar
-  // (Mbar, Nbar as in (5)): no factorization of M and no decoupling matrix to invert.
-  const MatN<N>& M = m.M;
-  const double Muu = M(iu, iu), grad_u = m.theta_grad[iu];
-  const VecA Mau = M.template block<na, 1>(0, iu);
-  const VecA gamma = m.theta_grad.template head<na>() - Mau * (grad_u / Muu);
-  const double d0 = m.theta_curvature - grad_u * m.bias[iu] / Muu;
-  const VecA w = -Kp_ * out.y - Kd_ * out.dy + ddhd * (m.dtheta * m.dtheta) + dhd * d0;
-  const VecA ddqa = w + dhd * (gamma.dot(w) / (1.0 - gamma.dot(dhd)));  // singular decoupling: not finite
-  const MatA Mbar = M.template topLeftCorner<na, na>() - Mau * Mau.transpose() / Muu;
-  const VecA Nbar = m.bias.template head<na>() - Mau * (m.bias[iu] / Muu);
-  out.u = Mbar * ddqa + Nbar;
+  // With the unactuated row eliminated (ddtheta = gamma' ddq_a + d0, Mbar ddq_a + Nbar = u),
+  // ddy = ddq_a - h_d'' dtheta^2 - h_d' ddtheta = v asks (I - h_d' gamma') ddq_a = w, solved by
+  // Sherman-Morrison, and u = Mbar ddq_a + Nbar: no factorization of M and no decoupling matrix.
+  const UnactuatedReduction<N> red = unactuated_reduction<N>(m);
+  const VecA w = -Kp_ * out.y - Kd_ * out.dy + ddhd * (m.dtheta * m.dtheta) + dhd * red.d0;
+  const VecA ddqa = w + dhd * (red.gamma.dot(w) / (1.0 - red.gamma.dot(dhd)));  // singular decoupling: not finite
+  out.u = red.Mbar * ddqa + red.Nbar;
   out.lyapunov = out.y.squaredNorm();
   out.lyapunov_rate = 2.0 * out.y.dot(out.dy);
   return out.u.allFinite() ? Status::kOk : Status::kNotFinite;
