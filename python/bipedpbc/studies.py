@@ -1,9 +1,9 @@
 """Robustness studies: the controller's model is wrong, the plant is nominal (docs/uncertainty.md).
 
 `run_case` is one closed-loop run, a pure function of its arguments (so a rerun with the same seed
-gives the same row, whatever the scheduler); `sweep` spreads many of them over processes with
-Dask, on a client of `cluster`: a local cluster on loopback by default, or an existing scheduler
-when its address is given.
+gives the same row, whatever the scheduler); `sweep` runs many of them on threads of this process
+(the walks run in C++ with the GIL released), or on Dask: a client of `cluster` (a local cluster on
+loopback, or an existing scheduler when its address is given).
 """
 from __future__ import annotations
 
@@ -11,6 +11,8 @@ import csv
 import logging
 import os
 import sys
+from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import as_completed as as_completed_threads
 from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -180,30 +182,27 @@ def cluster(scheduler: Optional[str] = None, workers: Optional[int] = None):
         yield client
 
 
-# Below this many runs a sweep runs in this process: a local cluster costs about 2 s to start,
-# more than two workers save on fewer walks (bench/bench_sweep.py; bench/RESULTS.md).
-SERIAL_BELOW = 150
-
-
 def sweep(spec: SweepSpec, scheduler: Optional[str] = None, workers: Optional[int] = None,
-          progress: bool = True, client=None, serial_below: int = SERIAL_BELOW) -> List[dict]:
-    """Runs every case of `spec` and returns the rows in the order of spec.cases(): on `client`
-    if given (it stays open), on a cluster(scheduler, workers) opened for the call, or, with no
-    client or scheduler and fewer than `serial_below` cases, here in this process (the same rows)."""
+          progress: bool = True, client=None) -> List[dict]:
+    """Runs every case of `spec` and returns the rows in the order of spec.cases(): on the Dask
+    `client` if given (it stays open), on a client of the Dask scheduler at address `scheduler`,
+    or else here, on `workers` threads (default min(2, cores)). The walks run in C++ with the GIL
+    released, so threads use the cores with no cluster to start (bench/bench_sweep.py); every way
+    gives the same rows."""
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"sweep: workers must be a positive integer, got {workers!r}")
     cases = spec.cases()
     rows: List[Optional[dict]] = [None] * len(cases)
     with _progress(len(cases), progress) as done:
-        if client is None and scheduler is None and len(cases) < serial_below:
-            for i, c in enumerate(cases):
-                rows[i] = run_case(**c)
-                done()
+        if client is None and scheduler is None:
+            _run_on_threads(cases, rows, workers or min(2, os.cpu_count() or 1), done)
             return rows  # type: ignore[return-value]
         from distributed import as_completed
 
         # Cases go to the workers in chunks (up to 20): one task per walk costs Dask about a fifth
         # of the walk (bench/RESULTS.md).
         size = max(1, min(20, len(cases) // 16))
-        with (nullcontext(client) if client is not None else cluster(scheduler, workers)) as client:
+        with (nullcontext(client) if client is not None else cluster(scheduler)) as client:
             futures = [client.submit(_run_cases, cases[i:i + size], pure=False) for i in range(0, len(cases), size)]
             first = {f.key: i * size for i, f in enumerate(futures)}
             for fut in as_completed(futures):
@@ -212,6 +211,26 @@ def sweep(spec: SweepSpec, scheduler: Optional[str] = None, workers: Optional[in
                 for _ in chunk:
                     done()
     return rows  # type: ignore[return-value]
+
+
+def _run_on_threads(cases: List[dict], rows: List[Optional[dict]], n: int, done: Callable[[], None]) -> None:
+    """run_case over `cases` into `rows` on n threads (n = 1: in this thread). On an error or
+    Ctrl-C the walks not yet started are dropped, the running ones finish, and it is raised."""
+    if n == 1:
+        for i, c in enumerate(cases):
+            rows[i] = run_case(**c)
+            done()
+        return
+    with ThreadPoolExecutor(n, thread_name_prefix="bipedpbc-sweep") as pool:
+        index = {pool.submit(run_case, **c): i for i, c in enumerate(cases)}
+        try:
+            for fut in as_completed_threads(index):
+                rows[index[fut]] = fut.result()
+                done()
+        except BaseException:
+            for fut in index:
+                fut.cancel()
+            raise
 
 
 def _run_cases(cases: List[dict]) -> List[dict]:

@@ -8,7 +8,7 @@ import pytest
 
 import bipedpbc as bp
 from bipedpbc.reproduce import reproduce
-from bipedpbc.studies import SERIAL_BELOW, SweepSpec, cluster, judge, run_case, save_table, success_rates, sweep
+from bipedpbc.studies import SweepSpec, cluster, judge, run_case, save_table, success_rates, sweep
 
 FIELDS = [("torso", "mass"), ("femur", "mass"), ("tibia", "mass"), ("torso", "inertia"), ("femur", "inertia"),
           ("tibia", "inertia"), ("torso", "com"), ("femur", "com"), ("tibia", "com"),
@@ -113,7 +113,8 @@ def test_sweep_cases_carry_the_gait_and_the_plant():
 @pytest.fixture(scope="module")
 def small_sweep():
     spec = SweepSpec(controllers=("ida-pbc", "pbc"), fractions=(0.0, 0.3), draws=2, steps=20)
-    return spec, sweep(spec, workers=2, progress=False, serial_below=0)  # on a cluster, although small
+    with cluster(workers=2) as client:
+        return spec, sweep(spec, client=client, progress=False)
 
 
 def test_sweep_on_a_local_cluster(small_sweep, tmp_path):
@@ -134,17 +135,25 @@ def test_sweep_on_a_local_cluster(small_sweep, tmp_path):
     assert len(table) == 8 and table[0]["controller"] == "ida-pbc"
 
 
-def test_a_small_sweep_runs_in_process_and_gives_the_clusters_table(small_sweep, tmp_path, monkeypatch):
-    """Below SERIAL_BELOW cases no cluster is started; the table is the cluster's, byte for byte
-    (a rerun with the same seed, and the same numbers whatever the scheduler)."""
+def test_a_sweep_without_a_client_runs_on_threads_and_gives_the_clusters_table(small_sweep, tmp_path, monkeypatch):
+    """With no client or scheduler no cluster is started; the table is the cluster's, byte for byte,
+    on one thread or two (a rerun with the same seed, and the same numbers whatever the scheduler)."""
     spec, rows = small_sweep
-    assert len(spec.cases()) < SERIAL_BELOW
     import distributed
     monkeypatch.setattr(distributed, "LocalCluster", None)  # would fail if a cluster were started
-    again = sweep(spec, workers=2, progress=False)
     a = save_table(rows, tmp_path / "a.csv").read_bytes()
-    b = save_table(again, tmp_path / "b.csv").read_bytes()
-    assert a == b
+    for n in (1, 2):
+        again = sweep(spec, workers=n, progress=False)
+        assert save_table(again, tmp_path / f"b{n}.csv").read_bytes() == a
+
+
+def test_a_sweep_says_what_failed_and_refuses_bad_workers():
+    with pytest.raises(ValueError, match="start must be one of"):
+        sweep(SweepSpec(controllers=("ida-pbc",), fractions=(0.0,), draws=4, start="nowhere"), workers=2,
+              progress=False)
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(ValueError, match="workers must be a positive integer"):
+            sweep(SweepSpec(fractions=(0.0,), draws=1), workers=bad, progress=False)
 
 
 def test_sweep_on_an_existing_scheduler_gives_the_same_table(small_sweep, tmp_path):
