@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <limits>
 
@@ -41,6 +42,8 @@ constexpr int kMaxOrder = 5;
 // swing foot, hip, stance knee, swing knee, torso top, theta backward, stance normal force,
 // friction cone (mu F_n - |F_t|)
 constexpr int kRoots = 8;
+// The terms of the stance force the root function evaluates (and keeps for the next sample).
+constexpr unsigned kRootTerms = ModelTerms::kBias | ModelTerms::kMassFactor | ModelTerms::kSineWeights;
 const char* const kFallRoot[kRoots] = {"", "hip below the ground", "stance knee below the ground",
                                        "swing knee below the ground", "torso below the ground",
                                        "walking backward (theta fell below theta+ - margin)",
@@ -91,9 +94,16 @@ struct SimulatorCallbacks {
       ControlOutput c;
       if (s->opt_.control_period == 0.0 && s->controller_.compute(q, dq, c) != Status::kOk) return -1;
       const VecU u = s->opt_.control_period == 0.0 ? c.u : s->torque_at(t);
-      VecQ ddq;
-      Ldlt<kDof> f;
-      if (s->plant_.forward_dynamics_at(tr, dq, u + s->disturbance_, ddq, f) != Status::kOk) return -1;
+      // The terms are kept with their state: CVODE stops at each sample, where the sample reads
+      // them instead of evaluating them again (sample_control).
+      ModelTerms& m = s->root_terms_;
+      m.trig = tr;
+      s->plant_.complete_terms(m, dq, 0, kRootTerms);
+      s->root_state_ = x;
+      s->root_terms_set_ = m.mass_factored;
+      if (!m.mass_factored) return -1;
+      const VecQ ddq = Model::acceleration_at(m, u + s->disturbance_);
+      if (!ddq.allFinite()) return -1;
       const Vec2 force = s->plant_.stance_force_at(tr, dq, ddq);
       if (s->opt_.unilateral_contact) g[6] = force.y();
       if (s->opt_.enforce_friction) g[7] = s->opt_.friction * force.y() - std::abs(force.x());
@@ -207,7 +217,13 @@ bool Simulator::sample_control(Instant when) noexcept {
   if (seen) {
     s = controller_.compute(seen->q, seen->dq, control_);
   } else if (share_terms_ && q_.allFinite() && dq_.allFinite()) {
-    sample_terms_ = plant_.terms(q_, dq_, shared_needs_);
+    if (root_terms_set_ && std::memcmp(root_state_.data(), q_.data(), sizeof q_) == 0 &&
+        std::memcmp(root_state_.data() + kDof, dq_.data(), sizeof dq_) == 0) {
+      sample_terms_ = root_terms_;
+      plant_.complete_terms(sample_terms_, dq_, kRootTerms, shared_needs_);
+    } else {
+      sample_terms_ = plant_.terms(q_, dq_, shared_needs_);
+    }
     sample_terms_fresh_ = true;
     s = controller_.compute_at(sample_terms_, q_, dq_, control_);
   } else {

@@ -174,6 +174,43 @@ TEST(Model, ForwardDynamicsWithTheStanceForceIsBothCallsInOne) {
   }
 }
 
+
+TEST(Model, CompletedTermsAreTheTermsOfOneCallBitForBit) {
+  // The simulator keeps the root function's terms and completes them at the sample: what it gets
+  // must be what one call asking for everything computes.
+  using T = ModelTerms;
+  const Model model;
+  Random rng;
+  const unsigned haves[] = {0u, T::kMass, T::kBias, T::kSineWeights, T::kBias | T::kMassFactor | T::kSineWeights};
+  const unsigned all = T::kTheta | T::kBias | T::kMassFactor | T::kMassRate | T::kSineWeights | T::kGravity;
+  for (int n = 0; n < kSamples; ++n) {
+    const VecQ q = rng.vec_q(-1.5, 1.5), dq = rng.vec_q(-3, 3);
+    const T one = model.terms(q, dq, all);
+    ASSERT_TRUE(one.mass_factored);
+    for (const unsigned have : haves) {
+      T m = model.terms(q, dq, have);
+      model.complete_terms(m, dq, have, all);
+      EXPECT_EQ(m.theta, one.theta) << have;
+      EXPECT_EQ(m.dtheta, one.dtheta) << have;
+      EXPECT_EQ(m.theta_grad, one.theta_grad) << have;
+      EXPECT_EQ(m.theta_curvature, one.theta_curvature) << have;
+      EXPECT_EQ(m.bias, one.bias) << have;
+      EXPECT_EQ(m.gravity, one.gravity) << have;
+      EXPECT_EQ(m.M, one.M) << have;
+      EXPECT_EQ(m.dM, one.dM) << have;
+      EXPECT_EQ(m.Sd, one.Sd) << have;
+      ASSERT_TRUE(m.mass_factored) << have;
+      EXPECT_EQ(m.mass_factor.inv_d, one.mass_factor.inv_d) << have;
+      for (int i = 0; i < kDof; ++i)
+        for (int j = 0; j < i; ++j) EXPECT_EQ(m.mass_factor.L(i, j), one.mass_factor.L(i, j)) << have;
+    }
+    // The acceleration from the terms is forward_dynamics'.
+    const VecU u = rng.vec_u(-50, 50);
+    VecQ ddq;
+    ASSERT_EQ(model.forward_dynamics(q, dq, u, ddq), Status::kOk);
+    EXPECT_EQ(Model::acceleration_at(one, u), ddq);
+  }
+}
 TEST(Model, GravityVectorIsTheGradientOfThePotential) {
   const Model model;
   Random rng;

@@ -358,7 +358,8 @@ class Unshared final : public Controller {
 
 TEST(Simulator, OneEvaluationOfTheTermsPerSampleChangesNoBit) {
   // The law and the torque-step absorption share one ModelTerms per sample when the controller's
-  // model is the plant's: the walk must be that of separate evaluations, bit for bit, every law.
+  // model is the plant's, completed from the root function's terms at the same state: the walk
+  // must be that of separate evaluations, bit for bit, every law.
   SimulationOptions opt;
   opt.steps = 2;
   for (const char* law : {"ida-pbc", "pbc", "io-lin", "pd"}) {

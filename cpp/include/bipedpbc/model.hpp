@@ -145,6 +145,11 @@ class Model {
   static LinkTrig hip_trig(const VecQ& q) noexcept;
   /// The terms `need` (ModelTerms::Need flags, or-ed) at (q, dq); the trig always.
   ModelTerms terms(const VecQ& q, const VecQ& dq, unsigned need) const noexcept;
+  /// Adds to m, the terms `have` of (q, dq) (m.trig set), those `need` adds: the same bits as
+  /// terms(q, dq, have | need). `need` with kMassFactor but `have` with kMass only factors m.M.
+  void complete_terms(ModelTerms& m, const VecQ& dq, unsigned have, unsigned need) const noexcept;
+  /// ddq from M ddq = B u - bias with the factor and the bias of m (kBias | kMassFactor, factored).
+  static VecQ acceleration_at(const ModelTerms& m, const VecU& u) noexcept;
   Points points_at(const LinkTrig& t) const noexcept;
   MatQ mass_matrix_at(const LinkTrig& t) const noexcept;
   void mass_matrix_partials_at(const LinkTrig& t, std::array<MatQ, kActuated>& dM) const noexcept;

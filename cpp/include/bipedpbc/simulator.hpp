@@ -197,11 +197,16 @@ class Simulator {
   Actuator actuator_;
   bool sensing_, actuating_, lag_;  // which real-robot conditions are on
   // When the controller's model is the plant's and it sees the true state, one evaluation of the
-  // model's terms per sample serves the law and the torque-step absorption (the same bits as two).
+  // model's terms per sample serves the root function, the law and the torque-step absorption
+  // (the same bits as three): CVODE stops at each sample, where its root function runs first.
   bool share_terms_ = false;
   unsigned shared_needs_ = 0;
   ModelTerms sample_terms_;
   bool sample_terms_fresh_ = false;  // sample_terms_ are those of (q_, dq_) now
+  // The root function's last terms (bias, Sd, M and its factor) and the state they are of.
+  ModelTerms root_terms_;
+  VecX root_state_ = VecX::Zero();
+  bool root_terms_set_ = false;
   RunStats stats_;
   double foot_x_ = 0.0;
   bool need_reset_ = true;

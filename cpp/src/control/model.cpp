@@ -330,6 +330,13 @@ VecQ Model::bias_forces_at(const LinkTrig& t, const MatQ& Sd, const VecQ& dq) co
 ModelTerms Model::terms(const VecQ& q, const VecQ& dq, unsigned need) const noexcept {
   ModelTerms m;
   m.trig = trig(q);
+  complete_terms(m, dq, 0, need);
+  return m;
+}
+
+void Model::complete_terms(ModelTerms& m, const VecQ& dq, unsigned have, unsigned need) const noexcept {
+  const unsigned all = have | need;
+  need &= ~have;
   if (need & ModelTerms::kTheta) {
     const ThetaTerms th = theta_terms_at(m.trig, dq);
     m.theta = th.theta;
@@ -337,17 +344,17 @@ ModelTerms Model::terms(const VecQ& q, const VecQ& dq, unsigned need) const noex
     m.dtheta = th.grad.dot(dq);
     m.theta_curvature = th.curvature;
   }
-  if (need & ModelTerms::kSineWeights) {
-    m.Sd = sine_weights(m.trig);
-    if (need & ModelTerms::kBias) m.bias = bias_forces_at(m.trig, m.Sd, dq);  // the same weights
-  } else if (need & ModelTerms::kBias) {
-    m.bias = bias_forces_at(m.trig, dq);
-  }
+  if (need & ModelTerms::kSineWeights) m.Sd = sine_weights(m.trig);
+  if (need & ModelTerms::kBias)  // the same bits with the weights at hand or without
+    m.bias = all & ModelTerms::kSineWeights ? bias_forces_at(m.trig, m.Sd, dq) : bias_forces_at(m.trig, dq);
   if (need & ModelTerms::kMass) m.M = mass_matrix_at(m.trig);
-  if ((need & ModelTerms::kMassFactor) == ModelTerms::kMassFactor) m.mass_factored = ldlt(m.M, m.mass_factor);
+  if (need & (ModelTerms::kMassFactor & ~ModelTerms::kMass)) m.mass_factored = ldlt(m.M, m.mass_factor);
   if (need & ModelTerms::kMassRate) m.dM = mass_matrix_rate_at(m.trig, dq);
   if (need & ModelTerms::kGravity) m.gravity = gravity_vector_at(m.trig);
-  return m;
+}
+
+VecQ Model::acceleration_at(const ModelTerms& m, const VecU& u) noexcept {
+  return solve_dynamics(m.mass_factor, m.bias, u);
 }
 
 double Model::kinetic_energy(const VecQ& q, const VecQ& dq) const noexcept {
