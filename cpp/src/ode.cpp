@@ -31,7 +31,13 @@ struct SerialKernels {
   static void linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
     const double *xd = d(x), *yd = d(y);
     double* zd = d(z);
-    for (sunindextype i = 0, m = n(x); i < m; ++i) zd[i] = a * xd[i] + b * yd[i];
+    if constexpr (N == 0) {
+      for (sunindextype i = 0, m = n(x); i < m; ++i) zd[i] = a * xd[i] + b * yd[i];
+    } else {  // through registers: z may be x or y, which would otherwise keep the loop scalar
+      double r[N];
+      for (int i = 0; i < N; ++i) r[i] = a * xd[i] + b * yd[i];
+      std::copy(r, r + N, zd);
+    }
   }
   static void constant(realtype c, N_Vector z) {
     double* zd = d(z);
@@ -40,7 +46,13 @@ struct SerialKernels {
   static void scale(realtype c, N_Vector x, N_Vector z) {
     const double* xd = d(x);
     double* zd = d(z);
-    for (sunindextype i = 0, m = n(x); i < m; ++i) zd[i] = c * xd[i];
+    if constexpr (N == 0) {
+      for (sunindextype i = 0, m = n(x); i < m; ++i) zd[i] = c * xd[i];
+    } else {
+      double r[N];
+      for (int i = 0; i < N; ++i) r[i] = c * xd[i];
+      std::copy(r, r + N, zd);
+    }
   }
   static realtype wsqrsum(N_Vector x, N_Vector w) {
     const double *xd = d(x), *wd = d(w);
@@ -52,20 +64,37 @@ struct SerialKernels {
     return std::sqrt(wsqrsum(x, w) / static_cast<double>(n(x)));
   }
   static int linear_combination(int nv, realtype* c, N_Vector* X, N_Vector z) {
-    double* zd = d(z);
-    for (sunindextype i = 0, m = n(z); i < m; ++i) {
-      double sum = 0.0;
-      for (int j = 0; j < nv; ++j) sum += c[j] * d(X[j])[i];
-      zd[i] = sum;
+    if constexpr (N == 0) {
+      double* zd = d(z);
+      for (sunindextype i = 0, m = n(z); i < m; ++i) {
+        double sum = 0.0;
+        for (int j = 0; j < nv; ++j) sum += c[j] * d(X[j])[i];
+        zd[i] = sum;
+      }
+      return 0;
+    } else {
+      // The same sums in the same order, vector by vector into registers (z may be one of X).
+      double sum[N] = {};
+      for (int j = 0; j < nv; ++j) {
+        const double cj = c[j], *xd = d(X[j]);
+        for (int i = 0; i < N; ++i) sum[i] += cj * xd[i];
+      }
+      std::copy(sum, sum + N, d(z));
+      return 0;
     }
-    return 0;
   }
   static int scale_add_multi(int nv, realtype* a, N_Vector x, N_Vector* Y, N_Vector* Z) {
     const double* xd = d(x);
     for (int j = 0; j < nv; ++j) {
       const double* yd = d(Y[j]);
       double* zd = d(Z[j]);
-      for (sunindextype i = 0, m = n(x); i < m; ++i) zd[i] = a[j] * xd[i] + yd[i];
+      if constexpr (N == 0) {
+        for (sunindextype i = 0, m = n(x); i < m; ++i) zd[i] = a[j] * xd[i] + yd[i];
+      } else {
+        double r[N];
+        for (int i = 0; i < N; ++i) r[i] = a[j] * xd[i] + yd[i];
+        std::copy(r, r + N, zd);
+      }
     }
     return 0;
   }

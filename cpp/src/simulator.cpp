@@ -85,7 +85,9 @@ struct SimulatorCallbacks {
     g[2] = p.stance_knee.y();
     g[3] = p.swing_knee.y();
     g[4] = p.torso_top.y();
-    g[5] = s->plant_.theta_at(tr) - (s->theta_plus_ - s->opt_.backward_margin);
+    // r sin(theta - theta_min), r the hip's distance from the stance foot: the sign of
+    // theta - theta_min while the hip is above the ground, without an atan2.
+    g[5] = p.hip.x() * s->backward_.y() - p.hip.y() * s->backward_.x();
     g[6] = g[7] = 1.0;  // positive: no event
     if (s->opt_.unilateral_contact || s->opt_.enforce_friction) {
       // The stance foot's force between control instants (its jumps at the instants, when the
@@ -96,6 +98,7 @@ struct SimulatorCallbacks {
       const VecU u = s->opt_.control_period == 0.0 ? c.u : s->torque_at(t);
       // The terms are kept with their state: CVODE stops at each sample, where the sample reads
       // them instead of evaluating them again (sample_control).
+      s->sample_terms_ = nullptr;  // the time moved on (and they may be these)
       ModelTerms& m = s->root_terms_;
       m.trig = tr;
       s->plant_.complete_terms(m, dq, 0, kRootTerms);
@@ -128,7 +131,8 @@ Simulator::Simulator(const Model& plant, const Controller& controller, const Sim
               OdeOptions{OdeOptions::Method::kAdams, options.rtol, options.atol, 200000, 0.0, kMaxOrder}, kRoots,
               &SimulatorCallbacks::roots),
       nominal_period_(controller.gait().period > 0 ? controller.gait().period : 1.0),
-      theta_plus_(controller.gait().theta_plus),
+      backward_(std::sin(controller.gait().theta_plus - options.backward_margin),
+                std::cos(controller.gait().theta_plus - options.backward_margin)),
       sensor_(options.sensing, options.control_period > 0 ? options.control_period : 1.0),
       actuator_(options.actuators),
       sensing_(options.sensing.any()),
@@ -186,7 +190,7 @@ void Simulator::end(Outcome o, std::string reason) noexcept {
 // A control instant: the controller sees the state through the sensors, and its command reaches
 // the joints through the motors. With both ideal it sees (q, dq) and u is its command.
 bool Simulator::sample_control(Instant when) noexcept {
-  sample_terms_fresh_ = false;
+  sample_terms_ = nullptr;
   const Sensor::Reading* seen = nullptr;
   if (sensing_) {
     if (when == Instant::kStart) {
@@ -219,13 +223,14 @@ bool Simulator::sample_control(Instant when) noexcept {
   } else if (share_terms_ && q_.allFinite() && dq_.allFinite()) {
     if (root_terms_set_ && std::memcmp(root_state_.data(), q_.data(), sizeof q_) == 0 &&
         std::memcmp(root_state_.data() + kDof, dq_.data(), sizeof dq_) == 0) {
-      sample_terms_ = root_terms_;
-      plant_.complete_terms(sample_terms_, dq_, kRootTerms, shared_needs_);
+      plant_.complete_terms(root_terms_, dq_, kRootTerms, shared_needs_);
+      root_terms_set_ = false;  // they are the sample's now
+      sample_terms_ = &root_terms_;
     } else {
-      sample_terms_ = plant_.terms(q_, dq_, shared_needs_);
+      own_terms_ = plant_.terms(q_, dq_, shared_needs_);
+      sample_terms_ = &own_terms_;
     }
-    sample_terms_fresh_ = true;
-    s = controller_.compute_at(sample_terms_, q_, dq_, control_);
+    s = controller_.compute_at(*sample_terms_, q_, dq_, control_);
   } else {
     s = controller_.compute(q_, dq_, control_);
   }
@@ -343,9 +348,9 @@ bool Simulator::contact_admissible(const Vec2& F) noexcept {
 bool Simulator::absorb_torque_jump(const VecU& u_before) noexcept {
   Model::TorqueStep j;
   const VecU before = u_before + disturbance_, after = u_applied_ + disturbance_;
-  const Status status = sample_terms_fresh_ ? plant_.torque_step_at(sample_terms_, dq_, before, after, j)
-                                            : plant_.torque_step(q_, dq_, before, after, j);
-  sample_terms_fresh_ = false;
+  const Status status = sample_terms_ ? plant_.torque_step_at(*sample_terms_, dq_, before, after, j)
+                                      : plant_.torque_step(q_, dq_, before, after, j);
+  sample_terms_ = nullptr;
   if (status != Status::kOk) {
     end(Outcome::kSolverFailure, std::string("plant dynamics at the torque step: ") + to_string(status));
     return false;

@@ -622,6 +622,29 @@ TEST(Falls, TinyGainsFallWithAReason) {
   }
 }
 
+TEST(Falls, ARobotSentBackwardFallsAtThetaMinusTheMargin) {
+  // Mid-step, the whole robot set rotating backward about the stance foot under weak gains
+  // (strong ones swing the leg back to the ground first): the run ends where theta crosses
+  // theta+ - backward_margin (the root function is r sin(theta - that)).
+  const auto c = ida(0.5, 0.5);
+  Simulator walk(model(), *c, SimulationOptions{});
+  const auto [q0, dq0] = off_orbit();
+  walk.reset(q0, dq0);
+  walk.advance_to(0.6 * gait().period);
+  ASSERT_EQ(walk.outcome(), Outcome::kRunning) << walk.reason();
+  for (const double margin : {0.05, 0.15}) {
+    SimulationOptions opt;
+    opt.unilateral_contact = false;
+    opt.backward_margin = margin;
+    const VecQ q = walk.q(), dq = walk.dq() - 3.0 * VecQ::Unit(4);
+    const SimRun r = simulate(ida(0.5, 0.5), opt, &q, &dq);
+    ASSERT_EQ(r.sim->outcome(), Outcome::kFell) << r.sim->reason();
+    ASSERT_NE(r.sim->reason().find("walking backward"), std::string::npos) << r.sim->reason();
+    EXPECT_NEAR(model().theta(r.sim->q()), gait().theta_plus - margin, 1e-9) << margin;
+    expect_reason_in_last_sample(r);
+  }
+}
+
 struct Push {
   const char* what;
   double scale;  // of the initial velocity

@@ -187,7 +187,7 @@ class Simulator {
   SimulationOptions opt_;
   OdeSolver solver_;
   double nominal_period_;
-  double theta_plus_;
+  Vec2 backward_;  // (sin, cos)(theta_min), theta_min = theta+ - backward_margin
   double t_ = 0.0, t_next_sample_ = 0.0, t_next_output_ = 0.0, t_step_start_ = 0.0;
   long sample_index_ = 0;
   VecQ q_ = VecQ::Zero(), dq_ = VecQ::Zero();
@@ -201,12 +201,12 @@ class Simulator {
   // (the same bits as three): CVODE stops at each sample, where its root function runs first.
   bool share_terms_ = false;
   unsigned shared_needs_ = 0;
-  ModelTerms sample_terms_;
-  bool sample_terms_fresh_ = false;  // sample_terms_ are those of (q_, dq_) now
   // The root function's last terms (bias, Sd, M and its factor) and the state they are of.
   ModelTerms root_terms_;
   VecX root_state_ = VecX::Zero();
   bool root_terms_set_ = false;
+  ModelTerms own_terms_;                      // the sample's when the root function's do not fit
+  const ModelTerms* sample_terms_ = nullptr;  // the terms of (q_, dq_) now, or null
   RunStats stats_;
   double foot_x_ = 0.0;
   bool need_reset_ = true;
