@@ -20,10 +20,11 @@ namespace {
 // Debian's libsundials is compiled without optimization (its N_VLinearSum_Serial spills every
 // argument to the stack and costs ~300 instructions for 10 elements), and CVODE spends most of
 // a step in these vector kernels. The serial vector's operations table is public API, so the
-// ones CVODE uses per step are replaced by these optimized loops (same definitions; outputs may
-// alias inputs, so every element is read before it is written). Kernels<kStateSize> know the
-// simulator's length at compile time, so their loops unroll into SSE2 pairs (each element is
-// computed as in the loop: the same bits); Kernels<0> serve any length.
+// ones CVODE uses per step are replaced by these optimized loops (same definitions). An output
+// may be one of the inputs (z = x or y; z = any X[j]; Z[j] = Y[j], as CVODE calls them, but not
+// Z[j] = x): each output element is formed from inputs read before it is written. Kernels<kStateSize>
+// know the simulator's length at compile time, so their loops unroll into SSE2 pairs through a
+// register buffer (each element computed as in the loop: the same bits); Kernels<0> serve any length.
 template <int N>
 struct SerialKernels {
   static sunindextype n(N_Vector v) { return N > 0 ? N : NV_LENGTH_S(v); }

@@ -280,11 +280,34 @@ Status RobotModel<N>::ph_rate_at(const RobotModel& model, const BasicModelTerms<
   const Status s = inverse_cholesky_factor(m.M, f.T, &f.T_inv);
   if (s != Status::kOk) return s;
   p = lower_times(f.T_inv, dq);
-  std::array<Mat, N - 1> X;
-  model.partials_and_gyroscopic(m.Sd, f.T, p, X, f.S);
-  Mat Xdq = X[0] * dq[0];  // dT/dt = T sum_i X_i dq_i
-  for (int i = 1; i < N - 1; ++i) Xdq += X[i] * dq[i];
-  f.dT_dt = f.T * Xdq;
+  // Without the X_i, in O(N^3) (docs/model.md): with B = A T and R = Sd B (rows b_j, r_j),
+  // X_i + X_i' = W_i = sum_j A_ji P_j, P_j = b_j r_j' + r_j b_j', X_i the lower half of W_i. So
+  //   sum_i X_i dq_i is the lower half of G + G', G = B' diag(w) R, w = sum_i A(:, i) dq_i (joints i),
+  //   column i of J = X_i' p = sum_j A_ji Q_j, Q_j(b) = r_j(b) beta_j(b) + b_j(b) (rho_j(b) - r_j(b) p_b),
+  // beta_j and rho_j the suffix sums of b_j o p and r_j o p.
+  const auto Aj = model.A_.template leftCols<N - 1>();
+  const Mat B = model.A_ * f.T;
+  const Mat R = m.Sd * B;
+  const Vec w = Aj * dq.template head<N - 1>();
+  const Mat G = B.transpose() * w.asDiagonal() * R;
+  Mat Xdq = Mat::Zero();
+  for (int b = 0; b < N; ++b) {
+    Xdq(b, b) = G(b, b);
+    for (int a = b + 1; a < N; ++a) Xdq(a, b) = G(a, b) + G(b, a);
+  }
+  f.dT_dt = f.T * Xdq;  // dT/dt = T sum_i X_i dq_i
+  Mat Q;  // column j: Q_j
+  for (int j = 0; j < N; ++j) {
+    double beta = 0.0, rho = 0.0;
+    for (int b = N - 1; b >= 0; --b) {
+      const double rb = R(j, b) * p[b];
+      beta += B(j, b) * p[b];
+      rho += rb;
+      Q(b, j) = R(j, b) * beta + B(j, b) * (rho - rb);
+    }
+  }
+  const Mat JT = (Q * Aj) * f.T.template topRows<N - 1>();  // J T; J has no column for q_N
+  f.S = JT - JT.transpose();
   return f.S.allFinite() && f.dT_dt.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 

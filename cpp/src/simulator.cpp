@@ -1,4 +1,5 @@
 #include "bipedpbc/simulator.hpp"
+#include "bipedpbc/math.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -42,6 +43,13 @@ constexpr int kMaxOrder = 5;
 // swing foot, hip, stance knee, swing knee, torso top, theta backward, stance normal force,
 // friction cone (mu F_n - |F_t|)
 constexpr int kRoots = 8;
+constexpr double kPi = 3.14159265358979323846;
+
+Vec2 sin_cos(double angle) noexcept {
+  Vec2 r;
+  math::sincos(angle, r.x(), r.y());
+  return r;
+}
 // The terms of the stance force the root function evaluates (and keeps for the next sample).
 constexpr unsigned kRootTerms = ModelTerms::kBias | ModelTerms::kMassFactor | ModelTerms::kSineWeights;
 const char* const kFallRoot[kRoots] = {"", "hip below the ground", "stance knee below the ground",
@@ -85,9 +93,11 @@ struct SimulatorCallbacks {
     g[2] = p.stance_knee.y();
     g[3] = p.swing_knee.y();
     g[4] = p.torso_top.y();
-    // r sin(theta - theta_min), r the hip's distance from the stance foot: the sign of
-    // theta - theta_min while the hip is above the ground, without an atan2.
-    g[5] = p.hip.x() * s->backward_.y() - p.hip.y() * s->backward_.x();
+    // r sin(theta - theta_min), r the hip's distance from the stance foot, without an atan2: the
+    // sign of theta - theta_min while the hip is above the ground (|theta| < pi/2) and
+    // |theta_min| < pi/2. A margin that puts theta_min lower is never reached before the hip
+    // touches the ground: no root.
+    g[5] = s->backward_check_ ? p.hip.x() * s->backward_.y() - p.hip.y() * s->backward_.x() : 1.0;
     g[6] = g[7] = 1.0;  // positive: no event
     if (s->opt_.unilateral_contact || s->opt_.enforce_friction) {
       // The stance foot's force between control instants (its jumps at the instants, when the
@@ -131,8 +141,8 @@ Simulator::Simulator(const Model& plant, const Controller& controller, const Sim
               OdeOptions{OdeOptions::Method::kAdams, options.rtol, options.atol, 200000, 0.0, kMaxOrder}, kRoots,
               &SimulatorCallbacks::roots),
       nominal_period_(controller.gait().period > 0 ? controller.gait().period : 1.0),
-      backward_(std::sin(controller.gait().theta_plus - options.backward_margin),
-                std::cos(controller.gait().theta_plus - options.backward_margin)),
+      backward_(sin_cos(controller.gait().theta_plus - options.backward_margin)),
+      backward_check_(std::abs(controller.gait().theta_plus - options.backward_margin) < 0.5 * kPi),
       sensor_(options.sensing, options.control_period > 0 ? options.control_period : 1.0),
       actuator_(options.actuators),
       sensing_(options.sensing.any()),
@@ -221,13 +231,13 @@ bool Simulator::sample_control(Instant when) noexcept {
   if (seen) {
     s = controller_.compute(seen->q, seen->dq, control_);
   } else if (share_terms_ && q_.allFinite() && dq_.allFinite()) {
-    if (root_terms_set_ && std::memcmp(root_state_.data(), q_.data(), sizeof q_) == 0 &&
-        std::memcmp(root_state_.data() + kDof, dq_.data(), sizeof dq_) == 0) {
+    if (root_terms_here()) {
       plant_.complete_terms(root_terms_, dq_, kRootTerms, shared_needs_);
       root_terms_set_ = false;  // they are the sample's now
       sample_terms_ = &root_terms_;
     } else {
-      own_terms_ = plant_.terms(q_, dq_, shared_needs_);
+      own_terms_.trig = plant_.trig(q_);  // filled in place: plant_.terms would return a copy
+      plant_.complete_terms(own_terms_, dq_, 0, shared_needs_);
       sample_terms_ = &own_terms_;
     }
     s = controller_.compute_at(*sample_terms_, q_, dq_, control_);
@@ -345,11 +355,20 @@ bool Simulator::contact_admissible(const Vec2& F) noexcept {
   return true;
 }
 
+bool Simulator::root_terms_here() const noexcept {
+  return root_terms_set_ && std::memcmp(root_state_.data(), q_.data(), sizeof q_) == 0 &&
+         std::memcmp(root_state_.data() + kDof, dq_.data(), sizeof dq_) == 0;
+}
+
 bool Simulator::absorb_torque_jump(const VecU& u_before) noexcept {
   Model::TorqueStep j;
   const VecU before = u_before + disturbance_, after = u_applied_ + disturbance_;
-  const Status status = sample_terms_ ? plant_.torque_step_at(*sample_terms_, dq_, before, after, j)
-                                      : plant_.torque_step(q_, dq_, before, after, j);
+  // The sample's terms, or else (a controller with its own terms) the root function's at this
+  // state: they are what torque_step_at reads.
+  static_assert((kRootTerms & ModelTerms::kTorqueStep) == ModelTerms::kTorqueStep, "");
+  const ModelTerms* terms = sample_terms_ ? sample_terms_ : root_terms_here() ? &root_terms_ : nullptr;
+  const Status status = terms ? plant_.torque_step_at(*terms, dq_, before, after, j)
+                              : plant_.torque_step(q_, dq_, before, after, j);
   sample_terms_ = nullptr;
   if (status != Status::kOk) {
     end(Outcome::kSolverFailure, std::string("plant dynamics at the torque step: ") + to_string(status));

@@ -330,11 +330,13 @@ def _default_start(plant: Model, gait: Gait) -> tuple:
     """off_orbit_state(plant, gait), kept per robot and gait: finding the orbit costs about a tenth
     of a 20-step walk, and a sweep starts every run there."""
     key = (plant.parameters.to_json(), gait.to_json())
-    if key not in _STARTS:
+    found = _STARTS.get(key)
+    if found is None:  # the value made here is the one returned: a sweep's threads may clear the dict
+        found = off_orbit_state(plant, gait)
         if len(_STARTS) >= 16:
             _STARTS.clear()
-        _STARTS[key] = off_orbit_state(plant, gait)
-    q, dq = _STARTS[key]
+        _STARTS[key] = found
+    q, dq = found
     return q.copy(), dq.copy()
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import logging
+import numbers
 import os
 import sys
 from concurrent.futures import ThreadPoolExecutor
@@ -74,12 +75,14 @@ _GAITS: Dict[tuple, tuple] = {}
 def _gait_and_plant(gait_json: Optional[str], plant_json: Optional[str]) -> tuple:
     """The sweep's gait and plant, parsed once per process (every case of a sweep has the same)."""
     key = (gait_json, plant_json)
-    if key not in _GAITS:
+    found = _GAITS.get(key)
+    if found is None:  # the value made here is the one returned: a sweep's threads may clear the dict
+        gait = Gait.from_json(gait_json) if gait_json else Gait.default()
+        found = (gait, plant_model(gait, plant_json))
         if len(_GAITS) >= 8:
             _GAITS.clear()
-        gait = Gait.from_json(gait_json) if gait_json else Gait.default()
-        _GAITS[key] = (gait, plant_model(gait, plant_json))
-    return _GAITS[key]
+        _GAITS[key] = found
+    return found
 
 
 def run_case(controller: Union[str, Callable[[Model, Gait], Controller]], fraction: float, seed: int,
@@ -189,13 +192,13 @@ def sweep(spec: SweepSpec, scheduler: Optional[str] = None, workers: Optional[in
     or else here, on `workers` threads (default min(2, cores)). The walks run in C++ with the GIL
     released, so threads use the cores with no cluster to start (bench/bench_sweep.py); every way
     gives the same rows."""
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, numbers.Integral) or workers < 1):
         raise ValueError(f"sweep: workers must be a positive integer, got {workers!r}")
     cases = spec.cases()
     rows: List[Optional[dict]] = [None] * len(cases)
     with _progress(len(cases), progress) as done:
         if client is None and scheduler is None:
-            _run_on_threads(cases, rows, workers or min(2, os.cpu_count() or 1), done)
+            _run_on_threads(cases, rows, int(workers or min(2, os.cpu_count() or 1)), done)
             return rows  # type: ignore[return-value]
         from distributed import as_completed
 
@@ -221,16 +224,14 @@ def _run_on_threads(cases: List[dict], rows: List[Optional[dict]], n: int, done:
             rows[i] = run_case(**c)
             done()
         return
-    with ThreadPoolExecutor(n, thread_name_prefix="bipedpbc-sweep") as pool:
+    pool = ThreadPoolExecutor(n, thread_name_prefix="bipedpbc-sweep")
+    try:
         index = {pool.submit(run_case, **c): i for i, c in enumerate(cases)}
-        try:
-            for fut in as_completed_threads(index):
-                rows[index[fut]] = fut.result()
-                done()
-        except BaseException:
-            for fut in index:
-                fut.cancel()
-            raise
+        for fut in as_completed_threads(index):
+            rows[index[fut]] = fut.result()
+            done()
+    finally:  # after an error or Ctrl-C: drop what has not started, wait for what runs
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _run_cases(cases: List[dict]) -> List[dict]:

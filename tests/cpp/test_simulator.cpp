@@ -645,6 +645,18 @@ TEST(Falls, ARobotSentBackwardFallsAtThetaMinusTheMargin) {
   }
 }
 
+TEST(Falls, AMarginBelowTheHorizontalTurnsTheBackwardRootOff) {
+  // theta_min = theta+ - margin below -pi/2 is never reached with the hip above the ground;
+  // r sin(theta - theta_min) would change sign in the middle of a step, so there is no root.
+  for (const double margin : {1.2, 1.4, 3.0}) {
+    SimulationOptions opt;
+    opt.steps = 3;
+    opt.backward_margin = margin;
+    const SimRun r = simulate(ida(), opt);
+    EXPECT_EQ(r.sim->outcome(), Outcome::kCompleted) << margin << ": " << r.sim->reason();
+  }
+}
+
 struct Push {
   const char* what;
   double scale;  // of the initial velocity

@@ -154,6 +154,8 @@ def test_a_sweep_says_what_failed_and_refuses_bad_workers():
     for bad in (0, -1, 1.5, True):
         with pytest.raises(ValueError, match="workers must be a positive integer"):
             sweep(SweepSpec(fractions=(0.0,), draws=1), workers=bad, progress=False)
+    assert len(sweep(SweepSpec(controllers=("pd",), fractions=(0.0,), draws=1, steps=1), workers=np.int64(2),
+                     progress=False)) == 1
 
 
 def test_sweep_on_an_existing_scheduler_gives_the_same_table(small_sweep, tmp_path):

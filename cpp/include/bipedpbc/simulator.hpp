@@ -179,6 +179,7 @@ class Simulator {
   bool check_contact() noexcept;           // contact_admissible at the current state and torque
   bool contact_admissible(const Vec2& stance_force) noexcept;  // no pulling, friction, step length
   bool absorb_torque_jump(const VecU& u_before) noexcept;
+  bool root_terms_here() const noexcept;  // root_terms_ are those of (q_, dq_)
   void handle_root(const int* which) noexcept;
   void apply_impact() noexcept;
 
@@ -188,6 +189,7 @@ class Simulator {
   OdeSolver solver_;
   double nominal_period_;
   Vec2 backward_;  // (sin, cos)(theta_min), theta_min = theta+ - backward_margin
+  bool backward_check_;  // |theta_min| < pi/2 (the root function explains)
   double t_ = 0.0, t_next_sample_ = 0.0, t_next_output_ = 0.0, t_step_start_ = 0.0;
   long sample_index_ = 0;
   VecQ q_ = VecQ::Zero(), dq_ = VecQ::Zero();
@@ -198,7 +200,8 @@ class Simulator {
   bool sensing_, actuating_, lag_;  // which real-robot conditions are on
   // When the controller's model is the plant's and it sees the true state, one evaluation of the
   // model's terms per sample serves the root function, the law and the torque-step absorption
-  // (the same bits as three): CVODE stops at each sample, where its root function runs first.
+  // (the same bits as three): CVODE stops at each sample, where its root function runs first
+  // (it evaluates them for the stance force: with unilateral_contact or enforce_friction).
   bool share_terms_ = false;
   unsigned shared_needs_ = 0;
   // The root function's last terms (bias, Sd, M and its factor) and the state they are of.
