@@ -43,15 +43,15 @@ constexpr int kMaxOrder = 5;
 // swing foot, hip, stance knee, swing knee, torso top, theta backward, stance normal force,
 // friction cone (mu F_n - |F_t|)
 constexpr int kRoots = 8;
-constexpr double kPi = 3.14159265358979323846;
 
 Vec2 sin_cos(double angle) noexcept {
   Vec2 r;
   math::sincos(angle, r.x(), r.y());
   return r;
 }
-// The terms of the stance force the root function evaluates (and keeps for the next sample).
-constexpr unsigned kRootTerms = ModelTerms::kBias | ModelTerms::kMassFactor | ModelTerms::kSineWeights;
+// The terms of the stance force the root function evaluates and keeps for the next sample:
+// those torque_step_at reads.
+constexpr unsigned kRootTerms = ModelTerms::kTorqueStep;
 const char* const kFallRoot[kRoots] = {"", "hip below the ground", "stance knee below the ground",
                                        "swing knee below the ground", "torso below the ground",
                                        "walking backward (theta fell below theta+ - margin)",
@@ -142,7 +142,7 @@ Simulator::Simulator(const Model& plant, const Controller& controller, const Sim
               &SimulatorCallbacks::roots),
       nominal_period_(controller.gait().period > 0 ? controller.gait().period : 1.0),
       backward_(sin_cos(controller.gait().theta_plus - options.backward_margin)),
-      backward_check_(std::abs(controller.gait().theta_plus - options.backward_margin) < 0.5 * kPi),
+      backward_check_(std::abs(controller.gait().theta_plus - options.backward_margin) < M_PI / 2),
       sensor_(options.sensing, options.control_period > 0 ? options.control_period : 1.0),
       actuator_(options.actuators),
       sensing_(options.sensing.any()),
@@ -365,7 +365,6 @@ bool Simulator::absorb_torque_jump(const VecU& u_before) noexcept {
   const VecU before = u_before + disturbance_, after = u_applied_ + disturbance_;
   // The sample's terms, or else (a controller with its own terms) the root function's at this
   // state: they are what torque_step_at reads.
-  static_assert((kRootTerms & ModelTerms::kTorqueStep) == ModelTerms::kTorqueStep, "");
   const ModelTerms* terms = sample_terms_ ? sample_terms_ : root_terms_here() ? &root_terms_ : nullptr;
   const Status status = terms ? plant_.torque_step_at(*terms, dq_, before, after, j)
                               : plant_.torque_step(q_, dq_, before, after, j);

@@ -362,35 +362,10 @@ TEST(RobotModel, FiveLinkPhFormEqualsRabbits) {
   }
 }
 
-// ph_rate_at (what RobotLaw's IDA-PBC reads) forms S and dT/dt without the X_i: against ph_form's
-// S and sum_i dT_i dq_i, which come from every X_i.
-TYPED_TEST(EveryRobot, PhRateWithoutThePartialsIsPhFormsRate) {
-  constexpr int N = TypeParam::value;
-  using M = RobotModel<N>;
-  using Vec = typename M::Vec;
-  const M model(RobotDescription::load(robot_file(Robot<N>::name)));
-  std::mt19937 rng(70 + N);
-  for (int trial = 0; trial < 10; ++trial) {
-    const Vec q = random_vector<Vec>(rng, 0.6), dq = random_vector<Vec>(rng, 1.5);
-    const BasicModelTerms<N> t = model.terms(q, dq, TermNeeds::kMass | TermNeeds::kSineWeights | TermNeeds::kGravity);
-    BasicPhRate<N> rate;
-    Vec p_rate, p;
-    ASSERT_EQ(M::ph_rate_at(model, t, dq, rate, p_rate), Status::kOk);
-    ASSERT_EQ(model.momenta(q, dq, p), Status::kOk);
-    typename M::PhForm f;
-    ASSERT_EQ(model.ph_form(q, p, f), Status::kOk);
-    typename M::Mat dT_dt = M::Mat::Zero();
-    for (int i = 0; i < N - 1; ++i) dT_dt += f.dT[i] * dq[i];
-    EXPECT_LE((p_rate - p).norm(), 1e-13 * (1 + p.norm()));
-    EXPECT_LE((rate.T - f.T).norm(), 1e-14 * f.T.norm());
-    EXPECT_LE((rate.S - f.S).norm(), 1e-12 * (1 + f.S.norm()));
-    EXPECT_LE((rate.dT_dt - dT_dt).norm(), 1e-12 * (1 + dT_dt.norm()));
-    EXPECT_LE((rate.grad_V - f.grad_V).norm(), 1e-12 * (1 + f.grad_V.norm()));
-  }
-}
-
 // The pH identities for every robot: T T' = M^-1, dT against differences, S skew, and the pH flow
-// equal to the Lagrangian one (p = T^-1 dq carried along the motion of M ddq + h = B u).
+// equal to the Lagrangian one (p = T^-1 dq carried along the motion of M ddq + h = B u). And
+// ph_rate_at (what RobotLaw's IDA-PBC reads), which forms S and dT/dt without the X_i: against
+// this S and sum_i dT_i dq_i, which come from every X_i.
 TYPED_TEST(EveryRobot, PortHamiltonianFormIsTheLagrangianFlow) {
   constexpr int N = TypeParam::value;
   using M = RobotModel<N>;
@@ -425,6 +400,18 @@ TYPED_TEST(EveryRobot, PortHamiltonianFormIsTheLagrangianFlow) {
     ASSERT_EQ(model.momenta(q - h * dq, dq - h * ddq, p_behind), Status::kOk);
     const Vec dp = (p_ahead - p_behind) / (2 * h);
     EXPECT_LE((dp_ph - dp).norm(), 1e-6 * (1 + dp.norm())) << "N = " << N;
+
+    const BasicModelTerms<N> t = model.terms(q, dq, TermNeeds::kMass | TermNeeds::kSineWeights | TermNeeds::kGravity);
+    BasicPhRate<N> rate;
+    Vec p_rate;
+    ASSERT_EQ(M::ph_rate_at(model, t, dq, rate, p_rate), Status::kOk);
+    typename M::Mat dT_dt = M::Mat::Zero();
+    for (int i = 0; i < N - 1; ++i) dT_dt += f.dT[i] * dq[i];
+    EXPECT_LE((p_rate - p).norm(), 1e-13 * (1 + p.norm()));
+    EXPECT_LE((rate.T - f.T).norm(), 1e-14 * f.T.norm());
+    EXPECT_LE((rate.S - f.S).norm(), 1e-12 * (1 + f.S.norm()));
+    EXPECT_LE((rate.dT_dt - dT_dt).norm(), 1e-12 * (1 + dT_dt.norm()));
+    EXPECT_LE((rate.grad_V - f.grad_V).norm(), 1e-12 * (1 + f.grad_V.norm()));
   }
 }
 
