@@ -280,22 +280,17 @@ Status RobotModel<N>::ph_rate_at(const RobotModel& model, const BasicModelTerms<
   const Status s = inverse_cholesky_factor(m.M, f.T, &f.T_inv);
   if (s != Status::kOk) return s;
   p = lower_times(f.T_inv, dq);
-  // Without the X_i, in O(N^3) (docs/model.md): with B = A T and R = Sd B (rows b_j, r_j),
+  // The factors of S and dT/dt (docs/model.md): with B = A T and R = Sd B (rows b_j, r_j),
   // X_i + X_i' = W_i = sum_j A_ji P_j, P_j = b_j r_j' + r_j b_j', X_i the lower half of W_i. So
-  //   sum_i X_i dq_i is the lower half of G + G', G = B' diag(w) R, w = sum_i A(:, i) dq_i (joints i),
+  //   sum_i X_i dq_i is the lower half of sum_j w_j P_j, w = sum_i A(:, i) dq_i (joints i),
   //   column i of J = X_i' p = sum_j A_ji Q_j, Q_j(b) = r_j(b) beta_j(b) + b_j(b) (rho_j(b) - r_j(b) p_b),
   // beta_j and rho_j the suffix sums of b_j o p and r_j o p.
   const auto Aj = model.A_.template leftCols<N - 1>();
   const Mat B = model.A_ * f.T;
   const Mat R = m.Sd * B;
-  const Vec w = Aj * dq.template head<N - 1>();
-  const Mat G = B.transpose() * w.asDiagonal() * R;
-  Mat Xdq = Mat::Zero();
-  for (int b = 0; b < N; ++b) {
-    Xdq(b, b) = G(b, b);
-    for (int a = b + 1; a < N; ++a) Xdq(a, b) = G(a, b) + G(b, a);
-  }
-  f.dT_dt = f.T * Xdq;  // dT/dt = T sum_i X_i dq_i
+  f.b = B;
+  f.r = R;
+  f.w = Aj * dq.template head<N - 1>();
   Mat Q;  // column j: Q_j
   for (int j = 0; j < N; ++j) {
     double beta = 0.0, rho = 0.0;
@@ -306,9 +301,8 @@ Status RobotModel<N>::ph_rate_at(const RobotModel& model, const BasicModelTerms<
       Q(b, j) = R(j, b) * beta + B(j, b) * (rho - rb);
     }
   }
-  const Mat JT = (Q * Aj) * f.T.template topRows<N - 1>();  // J T; J has no column for q_N
-  f.S = JT - JT.transpose();
-  return f.S.allFinite() && f.dT_dt.allFinite() ? Status::kOk : Status::kNotFinite;
+  f.J = Q * Aj;
+  return f.J.allFinite() && f.r.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 
 template <int N>

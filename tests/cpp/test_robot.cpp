@@ -409,8 +409,14 @@ TYPED_TEST(EveryRobot, PortHamiltonianFormIsTheLagrangianFlow) {
     for (int i = 0; i < N - 1; ++i) dT_dt += f.dT[i] * dq[i];
     EXPECT_LE((p_rate - p).norm(), 1e-13 * (1 + p.norm()));
     EXPECT_LE((rate.T - f.T).norm(), 1e-14 * f.T.norm());
-    EXPECT_LE((rate.S - f.S).norm(), 1e-12 * (1 + f.S.norm()));
-    EXPECT_LE((rate.dT_dt - dT_dt).norm(), 1e-12 * (1 + dT_dt.norm()));
+    EXPECT_LE((rate.S() - f.S).norm(), 1e-12 * (1 + f.S.norm()));
+    const VecN<N - 1> x = dq.template head<N - 1>();
+    EXPECT_LE((rate.S_aa_times(x) - f.S.template topLeftCorner<N - 1, N - 1>() * x).norm(),
+              1e-12 * (1 + f.S.norm()) * (1 + x.norm()));
+    EXPECT_LE((rate.S_au() - f.S.template topRightCorner<N - 1, 1>()).norm(), 1e-12 * (1 + f.S.norm()));
+    EXPECT_LE((rate.template dT_dt_times<N - 1>(x) - dT_dt.template topLeftCorner<N - 1, N - 1>() * x).norm(),
+              1e-12 * (1 + dT_dt.norm()) * (1 + x.norm()));
+    EXPECT_LE((rate.dT_dt() - dT_dt).norm(), 1e-12 * (1 + dT_dt.norm()));
     EXPECT_LE((rate.grad_V - f.grad_V).norm(), 1e-12 * (1 + f.grad_V.norm()));
   }
 }

@@ -118,11 +118,12 @@ Status inverse_cholesky_factor(const Eigen::Matrix<double, N, N>& M, Eigen::Matr
   return T.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 
-/// L x for an N x N lower-triangular L (its strict upper triangle is not read): Eigen's
-/// triangular product goes through a general out-of-line kernel, several times dearer at this size.
-template <int N>
-Eigen::Matrix<double, N, 1> lower_times(const Eigen::Matrix<double, N, N>& L,
-                                        const Eigen::Matrix<double, N, 1>& x) noexcept {
+/// L x for an N x N lower-triangular L (its strict upper triangle is not read), a matrix or a
+/// fixed-size block of one: Eigen's triangular product goes through a general out-of-line kernel,
+/// several times dearer at this size.
+template <class Lower, int N = Lower::RowsAtCompileTime>
+Eigen::Matrix<double, N, 1> lower_times(const Eigen::MatrixBase<Lower>& L, const Eigen::Matrix<double, N, 1>& x) noexcept {
+  static_assert(N > 0 && Lower::ColsAtCompileTime == N, "lower_times needs a fixed-size square matrix");
   Eigen::Matrix<double, N, 1> y;
 #pragma GCC unroll 8
   for (int r = 0; r < N; ++r) {
@@ -134,10 +135,12 @@ Eigen::Matrix<double, N, 1> lower_times(const Eigen::Matrix<double, N, N>& L,
   return y;
 }
 
-/// L' x for an N x N lower-triangular L (its strict upper triangle is not read).
-template <int N>
-Eigen::Matrix<double, N, 1> lower_transpose_times(const Eigen::Matrix<double, N, N>& L,
+/// L' x for an N x N lower-triangular L (its strict upper triangle is not read), a matrix or a
+/// fixed-size block of one.
+template <class Lower, int N = Lower::RowsAtCompileTime>
+Eigen::Matrix<double, N, 1> lower_transpose_times(const Eigen::MatrixBase<Lower>& L,
                                                   const Eigen::Matrix<double, N, 1>& x) noexcept {
+  static_assert(N > 0 && Lower::ColsAtCompileTime == N, "lower_transpose_times needs a fixed-size square matrix");
   Eigen::Matrix<double, N, 1> y;
 #pragma GCC unroll 8
   for (int c = 0; c < N; ++c) {

@@ -19,17 +19,73 @@ struct PhForm {
   VecQ grad_V;                     ///< dV/dq
 };
 
-/// The pH form as a control law uses it at (q, dq): dT/dt = sum_i dT/dq_i dq_i in place of the
-/// n - 1 partials (one triangular product instead of n - 1). For N coordinates; PhRate is RABBIT's.
+/// S = J T_top - (J T_top)' for T_top the first N - 1 rows of T (the skew product that gives the
+/// gyroscopic matrix from J = d(T' p0)/dq, which has no column for q_N: T does not depend on it).
 template <int N>
+MatN<N> skew_product(const Eigen::Matrix<double, N, N - 1>& J, const MatN<N>& T) noexcept {
+  MatN<N> JT = MatN<N>::Zero();  // J T = sum_i J[:, i] T[i, :] (T[i, k] = 0 for k > i)
+#pragma GCC unroll 8
+  for (int i = 0; i < N - 1; ++i)
+#pragma GCC unroll 8
+    for (int k = 0; k <= i; ++k) JT.col(k) += J.col(i) * T(i, k);
+  return JT - JT.transpose();
+}
+
+/// The pH form as a control law uses it at (q, dq): T, T^{-1}, grad V, and S and
+/// dT/dt = sum_i dT/dq_i dq_i as the factors that apply them to a vector (docs/model.md): a law
+/// needs S and dT/dt only times vectors, and neither N x N matrix is formed. L is the number of
+/// links whose rows enter (those an actuated joint moves). For N coordinates; PhRate is RABBIT's.
+template <int N, int L = N>
 struct BasicPhRate {
-  MatN<N> T;       ///< lower triangular, M^{-1} = T T'
-  MatN<N> T_inv;   ///< T^{-1} (lower triangular), M = T^{-T} T^{-1}
-  MatN<N> dT_dt;   ///< dT/dt along dq (lower triangular)
-  MatN<N> S;       ///< skew-symmetric gyroscopic matrix S(q, p)
-  VecN<N> grad_V;  ///< dV/dq
+  using Vec = VecN<N>;
+  MatN<N> T;                          ///< lower triangular, M^{-1} = T T'
+  MatN<N> T_inv;                      ///< T^{-1} (lower triangular), M = T^{-T} T^{-1}
+  Vec grad_V;                         ///< dV/dq
+  Eigen::Matrix<double, N, N - 1> J;  ///< S = skew_product(J, T)
+  Eigen::Matrix<double, L, N> b, r;   ///< the links' rows of A T and of S_d A T
+  Eigen::Matrix<double, L, 1> w;      ///< the links' rates without the unactuated coordinate's
+
+  /// S_aa x, S_aa = S[0:N-1, 0:N-1]: with z = [x; 0], S z = J (T_top z) - T_top' (J' z), and
+  /// T_top z = T_aa x, (T_top' y)_a = T_aa' y (T_top's last column is zero).
+  VecN<N - 1> S_aa_times(const VecN<N - 1>& x) const noexcept {
+    const auto Ja = J.template topRows<N - 1>();
+    const auto Taa = T.template topLeftCorner<N - 1, N - 1>();
+    const VecN<N - 1> Jx = Ja.transpose() * x;
+    return Ja * lower_times(Taa, x) - lower_transpose_times(Taa, Jx);
+  }
+
+  /// S_au = S[0:N-1, N-1] = -T_aa' J[N-1, :]' (T_top's last column is zero).
+  VecN<N - 1> S_au() const noexcept {
+    return -lower_transpose_times(T.template topLeftCorner<N - 1, N - 1>(), VecN<N - 1>(J.row(N - 1).transpose()));
+  }
+
+  /// The leading K x K block of dT/dt times x (dT/dt is lower triangular: with K = N - 1 it is
+  /// dT_aa/dt x). dT/dt = T X, X = T^{-1} dT/dt the lower half (half its diagonal) of
+  /// W = sum_k w_k (b_k r_k' + r_k b_k'): (X x)_a = sum_k w_k (b_k(a) (rho_k(a) + r_k(a) x_a) +
+  /// r_k(a) beta_k(a)), rho_k and beta_k the prefix sums of r_k o x and b_k o x before a.
+  template <int K = N>
+  VecN<K> dT_dt_times(const VecN<K>& x) const noexcept {
+    using VecL = Eigen::Matrix<double, L, 1>;
+    VecL rho = VecL::Zero(), beta = VecL::Zero();  // the links side by side: rho inclusive of a
+    VecN<K> Xx;
+#pragma GCC unroll 8
+    for (int a = 0; a < K; ++a) {
+      rho += r.col(a) * x[a];
+      Xx[a] = w.dot(b.col(a).cwiseProduct(rho) + r.col(a).cwiseProduct(beta));
+      beta += b.col(a) * x[a];
+    }
+    return lower_times(T.template topLeftCorner<K, K>(), Xx);
+  }
+
+  /// S and dT/dt as matrices, for checks and diagnostics (not the control step).
+  MatN<N> S() const noexcept { return skew_product<N>(J, T); }
+  MatN<N> dT_dt() const noexcept {
+    MatN<N> D;
+    for (int c = 0; c < N; ++c) D.col(c) = dT_dt_times<N>(Vec::Unit(c));
+    return D;
+  }
 };
-using PhRate = BasicPhRate<kDof>;
+using PhRate = BasicPhRate<kDof, 4>;
 
 /// The blocks of T and S the controller uses (paper eq. 15): T_aa = T[0:n-1, 0:n-1],
 /// T_au = T[n-1, 0:n-1]' (the coupling row), t_uu = T[n-1, n-1], S_aa = S[0:n-1, 0:n-1],
@@ -68,13 +124,11 @@ Status ph_form_from_velocity(const Model& model, const VecQ& q, const VecQ& dq, 
 /// The same from terms already evaluated at q (with kMass, kSineWeights and kGravity).
 Status ph_form_at(const ModelTerms& terms, const VecQ& dq, PhForm& form, VecQ& p) noexcept;
 
-/// T, T^{-1}, dT/dt, S and grad V at (q, dq) from terms evaluated there (kMass, kSineWeights,
-/// kGravity), and the momenta p = T^{-1} dq.
+/// T, T^{-1}, grad V and the factors of S and dT/dt at (q, dq) from terms evaluated there (kMass,
+/// kSineWeights, kGravity), and the momenta p = T^{-1} dq.
 Status ph_rate_at(const ModelTerms& terms, const VecQ& dq, PhRate& form, VecQ& p) noexcept;
 
 inline PhPartition partition(const PhForm& form) noexcept { return partition<kDof>(form.T, form.S); }
-template <int N>
-BasicPhPartition<N> partition(const BasicPhRate<N>& form) noexcept { return partition<N>(form.T, form.S); }
 
 /// p = T^{-1} dq. kNotPositiveDefinite if M cannot be factored.
 Status momenta(const Model& model, const VecQ& q, const VecQ& dq, VecQ& p) noexcept;

@@ -56,9 +56,9 @@ Status check_gain(const MatN<R>& K) noexcept;
 // for IDA-PBC, its pH form there and the momenta p) and h_d as a polynomial: written once, for RABBIT's Law classes below
 // and for RobotLaw<N> (robot_laws.hpp). Compiled for N = 3, 5, 7 (laws.cpp).
 /// The paper's IDA-PBC law v = v_c + v_t, eqs. (18) and (21) (terms: kTheta, kBias).
-template <int N>
+template <int N, int L>
 Status ida_pbc_law(const BasicOutputPolynomial<N>& h, const MatN<N - 1>& R1, const MatN<N - 1>& R2,
-                   const BasicModelTerms<N>& m, const BasicPhRate<N>& f, const VecN<N>& p, const VecN<N>& q,
+                   const BasicModelTerms<N>& m, const BasicPhRate<N, L>& f, const VecN<N>& p, const VecN<N>& q,
                    const VecN<N>& dq, BasicControlOutput<N>& out) noexcept;
 /// [6]'s passivity-based HZD law (terms: kTheta, kBias, kMass, kMassRate).
 template <int N>

@@ -187,8 +187,27 @@ class Model {
   // The constant map A (angle_map()) without multiplications: phi = A q, A' v and A' X A.
   // angle_map() stays the documented source; the constructor checks these against it (debug
   // builds). They hard-code RABBIT's A: the five-link specialization.
-  static VecQ angles(const VecQ& q) noexcept;
-  static VecQ angles_transpose(const VecQ& v) noexcept;
+  // Inline: the hot paths call them on columns and rows many times a step. A is
+  //      q1  q2  q3  q4  q5
+  //     -1,  0,  1,  0,  1    stance tibia  (phi index 0)
+  //     -1,  0,  0,  0,  1    stance femur  (1)
+  //      0,  0,  0,  0,  1    torso         (2)
+  //      0, -1,  0,  0,  1    swing femur   (3)
+  //      0, -1,  0,  1,  1    swing tibia   (4)
+  static VecQ angles(const VecQ& q) noexcept {
+    VecQ phi;
+    phi[1] = q[4] - q[0];
+    phi[0] = phi[1] + q[2];
+    phi[2] = q[4];
+    phi[3] = q[4] - q[1];
+    phi[4] = phi[3] + q[3];
+    return phi;
+  }
+  static VecQ angles_transpose(const VecQ& v) noexcept {
+    VecQ r;
+    r << -v[0] - v[1], -v[3] - v[4], v[0], v[4], v.sum();
+    return r;
+  }
   static MatQ congruence(const MatQ& X) noexcept;
 
  private:

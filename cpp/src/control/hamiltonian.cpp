@@ -28,24 +28,27 @@ MatQ angles(const MatQ& X) noexcept {
 // differences.) The torso's row j = 2 never enters: only the rows j = 0, 1, 3, 4 are kept.
 constexpr int kLinks = 4;
 constexpr int kLinkRow[kLinks] = {0, 1, 3, 4};
-using LinkCols = Eigen::Matrix<double, kDof, kLinks>;
+using LinkRows = Eigen::Matrix<double, kLinks, kDof>;
 
 struct Links {
-  LinkCols b, r;  // as columns: the rows j = 0, 1, 3, 4 of A T and of Sd A T
+  LinkRows b, r;  // the rows j = 0, 1, 3, 4 of A T and of Sd A T
 };
 
 Links link_rows(const MatQ& Sd, const MatQ& T) noexcept {
   const MatQ AT = angles(T);
   Links l;
-  for (int k = 0; k < kLinks; ++k) l.b.col(k) = AT.row(kLinkRow[k]).transpose();
-  // r_j = (Sd A T)_j' = (A T)' Sd(j, :)' = -(A T)' Sd(:, j): Sd is antisymmetric.
-  for (int k = 0; k < kLinks; ++k) l.r.col(k).noalias() = -AT.transpose() * Sd.col(kLinkRow[k]);
+  LinkRows Sd_links;
+  for (int k = 0; k < kLinks; ++k) {
+    l.b.row(k) = AT.row(kLinkRow[k]);
+    Sd_links.row(k) = Sd.row(kLinkRow[k]);
+  }
+  l.r.noalias() = Sd_links * AT;
   return l;
 }
 
 // tri(sum_k w_k P_k) for weights w over the rows kept: only the lower triangle is formed.
 MatQ tri_of_sum(const Links& l, const Eigen::Matrix<double, kLinks, 1>& w) noexcept {
-  const LinkCols bw = l.b * w.asDiagonal();
+  const LinkRows bw = w.asDiagonal() * l.b;
   MatQ X;
 #pragma GCC unroll 5
   for (int b = 0; b < kDof; ++b) {
@@ -55,7 +58,7 @@ MatQ tri_of_sum(const Links& l, const Eigen::Matrix<double, kLinks, 1>& w) noexc
     for (int a = b; a < kDof; ++a) {
       double y = 0.0;
 #pragma GCC unroll 4
-      for (int k = 0; k < kLinks; ++k) y += bw(a, k) * l.r(b, k) + l.r(a, k) * bw(b, k);
+      for (int k = 0; k < kLinks; ++k) y += bw(k, a) * l.r(k, b) + l.r(k, a) * bw(k, b);
       X(a, b) = a == b ? 0.5 * y : y;
     }
   }
@@ -70,39 +73,31 @@ Partials partials(const Links& r) noexcept {
           tri_of_sum(r, W(0, 0, 0, 1))};
 }
 
-// sum_i X_i dq_i = tri(sum_j w_j P_j) with w_j = sum_i A_ji dq_i, the links' rates but for q5's.
-MatQ partials_along(const Links& r, const VecQ& dq) noexcept {
-  return tri_of_sum(r, Eigen::Matrix<double, kLinks, 1>(dq[2] - dq[0], -dq[0], -dq[1], dq[3] - dq[1]));
+// The links' rates w_j = sum_i A_ji dq_i, but for q5's: sum_i X_i dq_i = tri(sum_j w_j P_j).
+Eigen::Matrix<double, kLinks, 1> link_rates(const VecQ& dq) noexcept {
+  return {dq[2] - dq[0], -dq[0], -dq[1], dq[3] - dq[1]};
 }
 
-// S = J T - (J T)' with column i of J = dT_i' p0 = X_i' p (p0 = T^{-T} p), and X_i' p = sum_j A_ji Q_j
+// J with column i = dT_i' p0 = X_i' p (p0 = T^{-T} p), S = skew_product(J, T). X_i' p = sum_j A_ji Q_j
 // with Q_j = tri(P_j)' p, i.e. Q_j(b) = sum_{a >= b} h_ab P_j(a, b) p_a (h = 1/2 on the diagonal)
 // = r_j(b) beta_j(b) + b_j(b) (rho_j(b) - r_j(b) p_b), beta_j and rho_j the suffix sums
 // sum_{a >= b} b_j(a) p_a and sum_{a >= b} r_j(a) p_a: no X_i is formed.
-MatQ gyroscopic(const Links& l, const MatQ& T, const VecQ& p) noexcept {
-  LinkCols Q;
-#pragma GCC unroll 4
-  for (int k = 0; k < kLinks; ++k) {
-    double beta = 0.0, rho = 0.0;
+Eigen::Matrix<double, kDof, kActuated> gyroscopic_factor(const Links& l, const VecQ& p) noexcept {
+  LinkRows Q;  // row k: Q_j, the links side by side
+  Eigen::Matrix<double, kLinks, 1> beta = Eigen::Matrix<double, kLinks, 1>::Zero(), rho = beta;
 #pragma GCC unroll 5
-    for (int b = kDof - 1; b >= 0; --b) {
-      const double rb = l.r(b, k) * p[b];
-      beta += l.b(b, k) * p[b];
-      rho += rb;
-      Q(b, k) = l.r(b, k) * beta + l.b(b, k) * (rho - rb);
-    }
+  for (int b = kDof - 1; b >= 0; --b) {
+    const Eigen::Matrix<double, kLinks, 1> rb = l.r.col(b) * p[b];
+    beta += l.b.col(b) * p[b];
+    rho += rb;
+    Q.col(b) = l.r.col(b).cwiseProduct(beta) + l.b.col(b).cwiseProduct(rho - rb);
   }
   Eigen::Matrix<double, kDof, kActuated> J;
-  J.col(0) = -(Q.col(0) + Q.col(1));
-  J.col(1) = -(Q.col(2) + Q.col(3));
-  J.col(2) = Q.col(0);
-  J.col(3) = Q.col(3);
-  MatQ JT = MatQ::Zero();  // J T = sum_i J[:, i] T[i, :] (T[i, k] = 0 for k > i)
-#pragma GCC unroll 4
-  for (int i = 0; i < kActuated; ++i)
-#pragma GCC unroll 4
-    for (int k = 0; k <= i; ++k) JT.col(k) += J.col(i) * T(i, k);
-  return JT - JT.transpose();
+  J.col(0) = -(Q.row(0) + Q.row(1)).transpose();
+  J.col(1) = -(Q.row(2) + Q.row(3)).transpose();
+  J.col(2) = Q.row(0).transpose();
+  J.col(3) = Q.row(3).transpose();
+  return J;
 }
 
 // T X for lower triangular T and X.
@@ -125,7 +120,7 @@ MatQ lower_product(const MatQ& T, const MatQ& X) noexcept {
 
 void complete_form(const MatQ& Sd, const VecQ& p, PhForm& f) noexcept {
   const Links r = link_rows(Sd, f.T);
-  f.S = gyroscopic(r, f.T, p);
+  f.S = skew_product<kDof>(gyroscopic_factor(r, p), f.T);
   const Partials X = partials(r);
   for (int i = 0; i < kActuated; ++i) f.dT[i] = lower_product(f.T, X[i]);  // dT_i = T X_i
 }
@@ -163,9 +158,11 @@ Status ph_rate_at(const ModelTerms& m, const VecQ& dq, PhRate& f, VecQ& p) noexc
   const Status s = inverse_cholesky_factor(m.M, f.T, &f.T_inv);
   if (s != Status::kOk) return s;
   p = lower_times(f.T_inv, dq);
-  const Links r = link_rows(m.Sd, f.T);
-  f.S = gyroscopic(r, f.T, p);
-  f.dT_dt = lower_product(f.T, partials_along(r, dq));  // dT/dt = sum_i T X_i dq_i
+  const Links l = link_rows(m.Sd, f.T);
+  f.b = l.b;
+  f.r = l.r;
+  f.w = link_rates(dq);
+  f.J = gyroscopic_factor(l, p);
   return Status::kOk;
 }
 

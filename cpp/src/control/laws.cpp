@@ -55,20 +55,18 @@ UnactuatedReduction<N> unactuated_reduction(const BasicModelTerms<N>& m) noexcep
 
 // ---- IDA-PBC ----------------------------------------------------------------------------
 
-template <int N>
+template <int N, int L>
 Status ida_pbc_law(const BasicOutputPolynomial<N>& h_, const MatN<N - 1>& R1_, const MatN<N - 1>& R2_,
-                   const BasicModelTerms<N>& m, const BasicPhRate<N>& f, const VecN<N>& p, const VecN<N>& q,
+                   const BasicModelTerms<N>& m, const BasicPhRate<N, L>& f, const VecN<N>& p, const VecN<N>& q,
                    const VecN<N>& dq, BasicControlOutput<N>& out) noexcept {
   using VecA = VecN<N - 1>;
-  using MatA = MatN<N - 1>;
   constexpr int na = N - 1, iu = N - 1;
   VecA hd, dhd, ddhd;
   constraint_outputs<N>(h_, q, dq, m, out, hd, dhd, ddhd);
-  // T is lower triangular, so T_aa^{-1} = (T^{-1})_aa: Li below. Every product with T_aa, Li and
-  // dT_aa/dt is triangular.
-  const MatA Taa = f.T.template topLeftCorner<na, na>();
-  const MatA Li = f.T_inv.template topLeftCorner<na, na>();
-  const MatA dTaa = f.dT_dt.template topLeftCorner<na, na>();
+  // T is lower triangular, so T_aa^{-1} = (T^{-1})_aa: Li below. Every product with T_aa and Li
+  // is triangular; S and dT/dt are applied to vectors from their factors (BasicPhRate).
+  const auto Taa = f.T.template topLeftCorner<na, na>();
+  const auto Li = f.T_inv.template topLeftCorner<na, na>();
 
   // Errors (paper §III-B): q~ = q_a - q_d, p~ = p_a - T_aa^{-1} dq_d.
   const VecA dqd = dhd * m.dtheta;
@@ -90,15 +88,15 @@ Status ida_pbc_law(const BasicOutputPolynomial<N>& h_, const MatN<N - 1>& R1_, c
   const VecA c = lower_times(Li, dhd);  // coefficient of ddtheta in dp_d
 
   // (18): v_c = T_au dV/dq_u - S_au p_u.
-  const BasicPhPartition<N> part = partition<N>(f);
-  out.v_c = part.T_au * f.grad_V[iu] - part.S_au * p[iu];
+  const VecA T_au = f.T.template block<1, na>(iu, 0).transpose();
+  out.v_c = T_au * f.grad_V[iu] - f.S_au() * p[iu];
   // (21), without its ddtheta part (in c g' u). Its terms with T_aa^{-1} in front share one product:
   //   d/dt(T_aa^{-1}) (dq_d - R1 q~) = -T_aa^{-1} dT_aa/dt e (d/dt T_aa^{-1} = -T_aa^{-1} dT_aa/dt T_aa^{-1}),
   //   dp_d without its first term = T_aa^{-1} (h_d'' dtheta^2 + h_d' ddtheta0), and -T_aa^{-1} R1 T_aa p~;
   // and -S_aa p_d + S_aa T_aa^{-1} R1 q~ = -S_aa e, -R2 (T_aa^{-1} R1 q~ + p~) = -R2 w2.
-  const VecA under_Li = -lower_times(dTaa, e) + ddhd * (m.dtheta * m.dtheta) + dhd * ddtheta0 -
+  const VecA under_Li = -f.template dT_dt_times<na>(e) + ddhd * (m.dtheta * m.dtheta) + dhd * ddtheta0 -
                         R1_ * lower_times(Taa, p_tilde);
-  const VecA vt0 = lower_times(Li, under_Li) - part.S_aa * e -
+  const VecA vt0 = lower_times(Li, under_Li) - f.S_aa_times(e) -
                    lower_transpose_times(Taa, VecA(q_tilde - f.grad_V.template head<na>())) - R2w2;
   // T_aa' u = v_c + vt0 + c (g' u): u = T_aa^{-T} (v_c + vt0) + T_aa^{-T} c (g' u), and T_aa^{-T} = Li'.
   const Status s = rank_one_solution<na>(lower_transpose_times(Li, VecA(out.v_c + vt0)), lower_transpose_times(Li, c),
@@ -190,9 +188,9 @@ Status output_pd_law(const BasicOutputPolynomial<N>& h_, const MatN<N - 1>& Kp_,
 
 #define BIPEDPBC_LAWS(N)                                                                                          \
   template Status check_gain<N - 1>(const MatN<N - 1>&) noexcept;                                                  \
-  template Status ida_pbc_law<N>(const BasicOutputPolynomial<N>&, const MatN<N - 1>&, const MatN<N - 1>&,       \
-                                 const BasicModelTerms<N>&, const BasicPhRate<N>&, const VecN<N>&, const VecN<N>&, \
-                                 const VecN<N>&, BasicControlOutput<N>&) noexcept;                                 \
+  template Status ida_pbc_law<N, N>(const BasicOutputPolynomial<N>&, const MatN<N - 1>&, const MatN<N - 1>&,    \
+                                    const BasicModelTerms<N>&, const BasicPhRate<N>&, const VecN<N>&,             \
+                                    const VecN<N>&, const VecN<N>&, BasicControlOutput<N>&) noexcept;             \
   template Status passivity_hzd_law<N>(const BasicOutputPolynomial<N>&, const MatN<N - 1>&, const MatN<N - 1>&, \
                                        const BasicModelTerms<N>&, const VecN<N>&, const VecN<N>&,                  \
                                        BasicControlOutput<N>&) noexcept;                                           \

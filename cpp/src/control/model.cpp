@@ -78,29 +78,7 @@ void Model::setup(const Parameters& parameters) noexcept {
 #endif
 }
 
-// ---- the constant angle map A, without multiplications --------------------------------------
-//      q1  q2  q3  q4  q5
-//     -1,  0,  1,  0,  1    stance tibia
-//     -1,  0,  0,  0,  1    stance femur
-//      0,  0,  0,  0,  1    torso
-//      0, -1,  0,  0,  1    swing femur
-//      0, -1,  0,  1,  1    swing tibia
-
-VecQ Model::angles(const VecQ& q) noexcept {
-  VecQ phi;
-  phi[kStanceFemur] = q[4] - q[0];
-  phi[kStanceTibia] = phi[kStanceFemur] + q[2];
-  phi[kTorso] = q[4];
-  phi[kSwingFemur] = q[4] - q[1];
-  phi[kSwingTibia] = phi[kSwingFemur] + q[3];
-  return phi;
-}
-
-VecQ Model::angles_transpose(const VecQ& v) noexcept {
-  VecQ r;
-  r << -v[0] - v[1], -v[3] - v[4], v[0], v[4], v.sum();
-  return r;
-}
+// ---- the constant angle map A, without multiplications (angles() in model.hpp) -------------
 
 MatQ Model::congruence(const MatQ& X) noexcept {
   // Y = X A column by column, then A' Y row by row (the columns of A are the patterns above;
