@@ -155,6 +155,8 @@ class Model {
   void mass_matrix_partials_at(const LinkTrig& t, std::array<MatQ, kActuated>& dM) const noexcept;
   /// dM/dt = sum_i dM/dq_i dq_i, with one congruence instead of four.
   MatQ mass_matrix_rate_at(const LinkTrig& t, const VecQ& dq) const noexcept;
+  /// The same from the sine weights Sd = sine_weights(t).
+  static MatQ mass_matrix_rate_at(const MatQ& Sd, const VecQ& dq) noexcept;
   VecQ coriolis_vector_at(const LinkTrig& t, const VecQ& dq) const noexcept;
   VecQ gravity_vector_at(const LinkTrig& t) const noexcept;
   /// C dq + G.

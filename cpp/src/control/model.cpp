@@ -262,11 +262,14 @@ void Model::mass_matrix_partials_at(const LinkTrig& t, std::array<MatQ, kActuate
 }
 
 MatQ Model::mass_matrix_rate_at(const LinkTrig& t, const VecQ& dq) const noexcept {
+  return mass_matrix_rate_at(sine_weights(t), dq);
+}
+
+MatQ Model::mass_matrix_rate_at(const MatQ& Sd, const VecQ& dq) noexcept {
   // sum_i dq_i (A_ji - A_ki) = dphi_j - dphi_k with dphi = A (dq1..dq4, 0): dq5 cancels exactly.
   VecQ dqa = dq;
   dqa[4] = 0.0;
   const VecQ dphi = angles(dqa);
-  const MatQ Sd = sine_weights(t);
   MatQ dMphi;
 #pragma GCC unroll 5
   for (int j = 0; j < kDof; ++j) {
@@ -313,7 +316,6 @@ ModelTerms Model::terms(const VecQ& q, const VecQ& dq, unsigned need) const noex
 }
 
 void Model::complete_terms(ModelTerms& m, const VecQ& dq, unsigned have, unsigned need) const noexcept {
-  const unsigned all = have | need;
   need &= ~have;
   if (need & ModelTerms::kTheta) {
     const ThetaTerms th = theta_terms_at(m.trig, dq);
@@ -322,12 +324,15 @@ void Model::complete_terms(ModelTerms& m, const VecQ& dq, unsigned have, unsigne
     m.dtheta = th.grad.dot(dq);
     m.theta_curvature = th.curvature;
   }
-  if (need & ModelTerms::kSineWeights) m.Sd = sine_weights(m.trig);
+  // dM/dt needs the sine weights as well: formed once for it and the bias ([6] reads both).
+  const bool make_weights = (need & (ModelTerms::kSineWeights | ModelTerms::kMassRate)) && !(have & ModelTerms::kSineWeights);
+  if (make_weights) m.Sd = sine_weights(m.trig);
+  const bool weights = make_weights || (have & ModelTerms::kSineWeights);
   if (need & ModelTerms::kBias)  // the same bits with the weights at hand or without
-    m.bias = all & ModelTerms::kSineWeights ? bias_forces_at(m.trig, m.Sd, dq) : bias_forces_at(m.trig, dq);
+    m.bias = weights ? bias_forces_at(m.trig, m.Sd, dq) : bias_forces_at(m.trig, dq);
   if (need & ModelTerms::kMass) m.M = mass_matrix_at(m.trig);
   if (need & (ModelTerms::kMassFactor & ~ModelTerms::kMass)) m.mass_factored = ldlt(m.M, m.mass_factor);
-  if (need & ModelTerms::kMassRate) m.dM = mass_matrix_rate_at(m.trig, dq);
+  if (need & ModelTerms::kMassRate) m.dM = mass_matrix_rate_at(m.Sd, dq);
   if (need & ModelTerms::kGravity) m.gravity = gravity_vector_at(m.trig);
 }
 
