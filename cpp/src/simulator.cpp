@@ -235,6 +235,7 @@ bool Simulator::sample_control(Instant when) noexcept {
       plant_.complete_terms(root_terms_, dq_, kRootTerms, shared_needs_);
       root_terms_set_ = false;  // they are the sample's now
       sample_terms_ = &root_terms_;
+      ++samples_on_root_terms_;
     } else {
       own_terms_.trig = plant_.trig(q_);  // filled in place: plant_.terms would return a copy
       plant_.complete_terms(own_terms_, dq_, 0, shared_needs_);

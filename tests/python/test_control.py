@@ -357,6 +357,8 @@ def test_simulate_returns_what_the_simulator_recorded(model, gait, start):
     assert (r.status, r.reason, r.controller) == (sim.outcome.name, sim.reason, "ida-pbc")
     assert (r.solver_steps, r.rhs_evaluations, r.solver_restarts) == (sim.solver_steps, sim.rhs_evaluations,
                                                                       sim.solver_restarts)
+    # The law read the root function's terms at all but the start's and the impacts' instants.
+    assert sim.stats.samples - 3 <= sim.samples_on_root_terms < sim.stats.samples
     assert len(r.steps) == len(sim.steps) == 2
     for rec, s in zip(r.steps, sim.steps):
         assert (rec["index"], rec["t_start"], rec["t_impact"], rec["period"], rec["length"]) == \

@@ -163,6 +163,9 @@ class Simulator {
   /// CVODE restarts (CVodeReInit) since construction: the start, impacts, disturbance changes,
   /// and the samples when restart_at_samples or when the hold offset grew too large.
   long solver_restarts() const noexcept { return solver_.resets(); }
+  /// Control instants since construction whose model terms were the root function's at the same
+  /// state, completed rather than evaluated again (docs/simulation.md).
+  long samples_on_root_terms() const noexcept { return samples_on_root_terms_; }
 
  private:
   friend struct SimulatorCallbacks;
@@ -208,6 +211,7 @@ class Simulator {
   ModelTerms root_terms_;
   VecX root_state_ = VecX::Zero();
   bool root_terms_set_ = false;
+  long samples_on_root_terms_ = 0;
   ModelTerms own_terms_;                      // the sample's when the root function's do not fit
   const ModelTerms* sample_terms_ = nullptr;  // the terms of (q_, dq_) now, or null
   RunStats stats_;
