@@ -302,7 +302,7 @@ Status RobotModel<N>::ph_rate_at(const RobotModel& model, const BasicModelTerms<
     }
   }
   f.J = Q * Aj;
-  return f.J.allFinite() && f.r.allFinite() ? Status::kOk : Status::kNotFinite;
+  return f.J.allFinite() && f.b.allFinite() && f.r.allFinite() && f.w.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 
 template <int N>

@@ -181,6 +181,7 @@ void Simulator::reset(const VecQ& q0, const VecQ& dq0) {
   solver_flag_ = 0;
   steps_.clear();
   stats_ = RunStats{};
+  samples_on_root_terms_ = 0;
   traj_ = Trajectory{};
   if (opt_.record) {
     const size_t n = detail::record_capacity(opt_, nominal_period_);

@@ -423,7 +423,7 @@ void bind_control(py::module_& m) {
       .def_property_readonly("solver_restarts", getter(&Simulator::solver_restarts),
                              "CVODE restarts: the start, impacts, disturbance changes, and samples that needed one")
       .def_property_readonly("samples_on_root_terms", getter(&Simulator::samples_on_root_terms),
-                             "control instants whose model terms came from the root function at the same state")
+                             "control instants of this run whose model terms came from the root function at the same state")
       .def("trajectory", [](const GuardedSimulator& s) {
              const Busy busy(s);
              const Trajectory& tr = s.trajectory();

@@ -63,10 +63,11 @@ TEST(Hamiltonian, PhFormDerivativesSkewnessAndPartition) {
 }
 
 TEST(Hamiltonian, TheLawsFormIsThePhFormWithDTAlongTheVelocity) {
-  // ph_rate_at (what IDA-PBC uses): T, S, grad V as ph_form_at's, and dT/dt = sum_i dT/dq_i dq_i
-  // to rounding (the sums run in another order). The law applies S and dT/dt to vectors without
-  // forming them: S_aa_times, S_au and dT_dt_times agree with the matrices to rounding (dT_dt() is
-  // dT_dt_times column by column).
+  // ph_rate_at (what IDA-PBC uses): T, grad V as ph_form_at's, and S and dT/dt = sum_i dT/dq_i dq_i
+  // as the definitions give them from ph_form_at's dT_i (which the finite-difference test checks):
+  // S = J T - (J T)' with column i of J = dT_i' p0, p0 = T^{-T} p = M dq. The law applies S and
+  // dT/dt to vectors without forming them: S_aa_times, S_au and dT_dt_times agree with those
+  // matrices to rounding (dT_dt() is dT_dt_times column by column).
   const Model model;
   Random rng;
   for (int n = 0; n < kSamples; ++n) {
@@ -78,18 +79,20 @@ TEST(Hamiltonian, TheLawsFormIsThePhFormWithDTAlongTheVelocity) {
     ASSERT_EQ(ph_form_at(m, dq, f, p_form), Status::kOk);
     ASSERT_EQ(ph_rate_at(m, dq, r, p_rate), Status::kOk);
     EXPECT_EQ(r.T, f.T);
-    EXPECT_EQ(r.S(), f.S);
     EXPECT_EQ(r.grad_V, f.grad_V);
     EXPECT_EQ(p_rate, p_form);
+    const VecQ p0 = m.M * dq;
+    MatQ J = MatQ::Zero();
+    for (int i = 0; i < kActuated; ++i) J.col(i) = f.dT[i].transpose() * p0;
+    const MatQ S = J * f.T - (J * f.T).transpose();
+    EXPECT_LT(error(r.S(), S), 1e-13);
     const VecU x = z.head<kActuated>();
-    EXPECT_LT(error(r.S_aa_times(x), VecU(f.S.topLeftCorner<kActuated, kActuated>() * x)), 1e-14);
-    EXPECT_EQ(r.S_au(), VecU(f.S.topRightCorner<kActuated, 1>()));
+    EXPECT_LT(error(r.S_aa_times(x), VecU(S.topLeftCorner<kActuated, kActuated>() * x)), 1e-13);
+    EXPECT_LT(error(r.S_au(), VecU(S.topRightCorner<kActuated, 1>())), 1e-13);
     MatQ dT_dt = MatQ::Zero();
     for (int i = 0; i < kActuated; ++i) dT_dt += f.dT[i] * dq[i];
     EXPECT_LT(error(r.dT_dt(), dT_dt), 1e-14);
     EXPECT_LT(error(r.dT_dt_times<kActuated>(x), VecU(dT_dt.topLeftCorner<kActuated, kActuated>() * x)), 1e-14);
-    const MatQ upper = r.dT_dt().triangularView<Eigen::StrictlyUpper>();
-    EXPECT_EQ(upper, MatQ::Zero());
   }
 }
 

@@ -364,8 +364,8 @@ TEST(RobotModel, FiveLinkPhFormEqualsRabbits) {
 
 // The pH identities for every robot: T T' = M^-1, dT against differences, S skew, and the pH flow
 // equal to the Lagrangian one (p = T^-1 dq carried along the motion of M ddq + h = B u). And
-// ph_rate_at (what RobotLaw's IDA-PBC reads), which forms S and dT/dt without the X_i: against
-// this S and sum_i dT_i dq_i, which come from every X_i.
+// ph_rate_at (what RobotLaw's IDA-PBC reads), which keeps the factors of S and dT/dt and forms no
+// X_i: its S, S_aa x, S_au and dT/dt against this S and sum_i dT_i dq_i, which come from every X_i.
 TYPED_TEST(EveryRobot, PortHamiltonianFormIsTheLagrangianFlow) {
   constexpr int N = TypeParam::value;
   using M = RobotModel<N>;

@@ -368,10 +368,10 @@ TEST(Simulator, OneEvaluationOfTheTermsPerSampleChangesNoBit) {
     const SimRun separate = simulate(std::make_unique<Unshared>(make_controller(law, model(), gait())), opt);
     ASSERT_EQ(shared.sim->outcome(), Outcome::kCompleted) << law;
     // The sharing happens (else the comparison below would hold trivially): CVODE stops at every
-    // sample and runs the root functions there first. Measured: all but 21 of 10 217 instants in
-    // the 20-step walk, the start and the impacts' (the impact map moves the state).
+    // sample and runs the root functions there first. Every instant but the start's and the
+    // impacts' (the impact map moves the state): 10 196 of 10 217 in the 20-step walk.
     const long instants = shared.sim->stats().samples;
-    EXPECT_GE(shared.sim->samples_on_root_terms(), instants - 3 * opt.steps) << law;
+    EXPECT_GE(shared.sim->samples_on_root_terms(), instants - (opt.steps + 1)) << law;
     EXPECT_EQ(separate.sim->samples_on_root_terms(), 0) << law;
     ASSERT_EQ(shared.tr().q.size(), separate.tr().q.size()) << law;
     for (size_t i = 0; i < shared.tr().q.size(); ++i) {

@@ -123,7 +123,8 @@ Status inverse_cholesky_factor(const Eigen::Matrix<double, N, N>& M, Eigen::Matr
 /// several times dearer at this size.
 template <class Lower, int N = Lower::RowsAtCompileTime>
 Eigen::Matrix<double, N, 1> lower_times(const Eigen::MatrixBase<Lower>& L, const Eigen::Matrix<double, N, 1>& x) noexcept {
-  static_assert(N > 0 && Lower::ColsAtCompileTime == N, "lower_times needs a fixed-size square matrix");
+  static_assert(N > 0 && Lower::RowsAtCompileTime == N && Lower::ColsAtCompileTime == N,
+                "lower_times needs a fixed-size square matrix");
   Eigen::Matrix<double, N, 1> y;
 #pragma GCC unroll 8
   for (int r = 0; r < N; ++r) {
@@ -140,7 +141,8 @@ Eigen::Matrix<double, N, 1> lower_times(const Eigen::MatrixBase<Lower>& L, const
 template <class Lower, int N = Lower::RowsAtCompileTime>
 Eigen::Matrix<double, N, 1> lower_transpose_times(const Eigen::MatrixBase<Lower>& L,
                                                   const Eigen::Matrix<double, N, 1>& x) noexcept {
-  static_assert(N > 0 && Lower::ColsAtCompileTime == N, "lower_transpose_times needs a fixed-size square matrix");
+  static_assert(N > 0 && Lower::RowsAtCompileTime == N && Lower::ColsAtCompileTime == N,
+                "lower_transpose_times needs a fixed-size square matrix");
   Eigen::Matrix<double, N, 1> y;
 #pragma GCC unroll 8
   for (int c = 0; c < N; ++c) {

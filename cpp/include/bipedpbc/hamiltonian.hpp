@@ -87,7 +87,8 @@ struct BasicPhRate {
 };
 using PhRate = BasicPhRate<kDof, 4>;
 
-/// The blocks of T and S the controller uses (paper eq. 15): T_aa = T[0:n-1, 0:n-1],
+/// The blocks of T and S of the paper's eq. 15 (the controller reads them from PhRate's factors;
+/// this partition of a PhForm is for analysis): T_aa = T[0:n-1, 0:n-1],
 /// T_au = T[n-1, 0:n-1]' (the coupling row), t_uu = T[n-1, n-1], S_aa = S[0:n-1, 0:n-1],
 /// S_au = S[0:n-1, n-1].
 template <int N>

@@ -54,7 +54,8 @@ Status check_gain(const MatN<R>& K) noexcept;
 
 // The laws' equations for a robot with N coordinates, from the model's terms at (q, dq) (and,
 // for IDA-PBC, its pH form there and the momenta p) and h_d as a polynomial: written once, for RABBIT's Law classes below
-// and for RobotLaw<N> (robot_laws.hpp). Compiled for N = 3, 5, 7 (laws.cpp).
+// and for RobotLaw<N> (robot_laws.hpp). Compiled for N = 3, 5, 7 (laws.cpp; IDA-PBC with L = N links'
+// rows, and for RABBIT's PhRate, L = 4, where IdaPbc calls it).
 /// The paper's IDA-PBC law v = v_c + v_t, eqs. (18) and (21) (terms: kTheta, kBias).
 template <int N, int L>
 Status ida_pbc_law(const BasicOutputPolynomial<N>& h, const MatN<N - 1>& R1, const MatN<N - 1>& R2,

@@ -102,7 +102,8 @@ class RobotModel {
   // ---- terms at one state, for the control laws (as Model::terms and ph_rate_at) -----------
   /// The terms `need` (TermNeeds flags, or-ed) at (q, dq); the trig always.
   BasicModelTerms<N> terms(const Vec& q, const Vec& dq, unsigned need) const noexcept;
-  /// T, dT/dt, S and grad V at (q, dq) from terms there (kMass, kSineWeights, kGravity), and p.
+  /// T, T^-1, grad V and the factors of S and dT/dt at (q, dq) from terms there (kMass,
+  /// kSineWeights, kGravity), and p.
   static Status ph_rate_at(const RobotModel& model, const BasicModelTerms<N>& terms, const Vec& dq,
                            BasicPhRate<N>& form, Vec& p) noexcept;
 

@@ -163,8 +163,8 @@ class Simulator {
   /// CVODE restarts (CVodeReInit) since construction: the start, impacts, disturbance changes,
   /// and the samples when restart_at_samples or when the hold offset grew too large.
   long solver_restarts() const noexcept { return solver_.resets(); }
-  /// Control instants since construction whose model terms were the root function's at the same
-  /// state, completed rather than evaluated again (docs/simulation.md).
+  /// Control instants of this run (since reset(), as stats().samples) whose model terms were the
+  /// root function's at the same state, completed rather than evaluated again (docs/simulation.md).
   long samples_on_root_terms() const noexcept { return samples_on_root_terms_; }
 
  private:
