@@ -247,7 +247,7 @@ void RobotModel<N>::partials_and_gyroscopic(const Mat& Sd, const Mat& T, const V
   // X + X' = W = -T' dM T: X is W's strict lower triangle plus half its diagonal. S = J T - (J T)'
   // with column i of J = dT_i' p0 = X_i' p, p0 = T^-T p (docs/model.md, "Port-Hamiltonian form").
   // dM_phi_jk/dq_i = -Sd_jk (A_ji - A_ki).
-  Mat J = Mat::Zero();
+  Eigen::Matrix<double, N, N - 1> J;  // no column for q_N: T does not depend on it
   for (int i = 0; i < N - 1; ++i) {
     Mat dMphi;
     for (int j = 0; j < N; ++j)
@@ -257,8 +257,7 @@ void RobotModel<N>::partials_and_gyroscopic(const Mat& Sd, const Mat& T, const V
     X[i].diagonal() = 0.5 * W.diagonal();
     J.col(i) = X[i].transpose() * p;
   }
-  const Mat JT = J * T;
-  S = JT - JT.transpose();
+  S = skew_product<N>(J, T);
 }
 
 template <int N>

@@ -30,25 +30,20 @@ constexpr int kLinks = 4;
 constexpr int kLinkRow[kLinks] = {0, 1, 3, 4};
 using LinkRows = Eigen::Matrix<double, kLinks, kDof>;
 
-struct Links {
-  LinkRows b, r;  // the rows j = 0, 1, 3, 4 of A T and of Sd A T
-};
-
-Links link_rows(const MatQ& Sd, const MatQ& T) noexcept {
+// b, r: the rows j = 0, 1, 3, 4 of A T and of Sd A T (written where they are kept: a PhRate's).
+void link_rows(const MatQ& Sd, const MatQ& T, LinkRows& b, LinkRows& r) noexcept {
   const MatQ AT = angles(T);
-  Links l;
   LinkRows Sd_links;
   for (int k = 0; k < kLinks; ++k) {
-    l.b.row(k) = AT.row(kLinkRow[k]);
+    b.row(k) = AT.row(kLinkRow[k]);
     Sd_links.row(k) = Sd.row(kLinkRow[k]);
   }
-  l.r.noalias() = Sd_links * AT;
-  return l;
+  r.noalias() = Sd_links * AT;
 }
 
 // tri(sum_k w_k P_k) for weights w over the rows kept: only the lower triangle is formed.
-MatQ tri_of_sum(const Links& l, const Eigen::Matrix<double, kLinks, 1>& w) noexcept {
-  const LinkRows bw = w.asDiagonal() * l.b;
+MatQ tri_of_sum(const LinkRows& b_rows, const LinkRows& r, const Eigen::Matrix<double, kLinks, 1>& w) noexcept {
+  const LinkRows bw = w.asDiagonal() * b_rows;
   MatQ X;
 #pragma GCC unroll 5
   for (int b = 0; b < kDof; ++b) {
@@ -58,7 +53,7 @@ MatQ tri_of_sum(const Links& l, const Eigen::Matrix<double, kLinks, 1>& w) noexc
     for (int a = b; a < kDof; ++a) {
       double y = 0.0;
 #pragma GCC unroll 4
-      for (int k = 0; k < kLinks; ++k) y += bw(k, a) * l.r(k, b) + l.r(k, a) * bw(k, b);
+      for (int k = 0; k < kLinks; ++k) y += bw(k, a) * r(k, b) + r(k, a) * bw(k, b);
       X(a, b) = a == b ? 0.5 * y : y;
     }
   }
@@ -67,10 +62,10 @@ MatQ tri_of_sum(const Links& l, const Eigen::Matrix<double, kLinks, 1>& w) noexc
 
 // X_i = T^{-1} dT/dq_i: W_i's weights over the rows j = 0, 1, 3, 4 are column i of A.
 using Partials = std::array<MatQ, kActuated>;
-Partials partials(const Links& r) noexcept {
+Partials partials(const LinkRows& b, const LinkRows& r) noexcept {
   using W = Eigen::Matrix<double, kLinks, 1>;
-  return {tri_of_sum(r, W(-1, -1, 0, 0)), tri_of_sum(r, W(0, 0, -1, -1)), tri_of_sum(r, W(1, 0, 0, 0)),
-          tri_of_sum(r, W(0, 0, 0, 1))};
+  return {tri_of_sum(b, r, W(-1, -1, 0, 0)), tri_of_sum(b, r, W(0, 0, -1, -1)), tri_of_sum(b, r, W(1, 0, 0, 0)),
+          tri_of_sum(b, r, W(0, 0, 0, 1))};
 }
 
 // The links' rates w_j = sum_i A_ji dq_i, but for q5's: sum_i X_i dq_i = tri(sum_j w_j P_j).
@@ -82,15 +77,15 @@ Eigen::Matrix<double, kLinks, 1> link_rates(const VecQ& dq) noexcept {
 // with Q_j = tri(P_j)' p, i.e. Q_j(b) = sum_{a >= b} h_ab P_j(a, b) p_a (h = 1/2 on the diagonal)
 // = r_j(b) beta_j(b) + b_j(b) (rho_j(b) - r_j(b) p_b), beta_j and rho_j the suffix sums
 // sum_{a >= b} b_j(a) p_a and sum_{a >= b} r_j(a) p_a: no X_i is formed.
-Eigen::Matrix<double, kDof, kActuated> gyroscopic_factor(const Links& l, const VecQ& p) noexcept {
+Eigen::Matrix<double, kDof, kActuated> gyroscopic_factor(const LinkRows& b_rows, const LinkRows& r, const VecQ& p) noexcept {
   LinkRows Q;  // row k: Q_j, the links side by side
   Eigen::Matrix<double, kLinks, 1> beta = Eigen::Matrix<double, kLinks, 1>::Zero(), rho = beta;
 #pragma GCC unroll 5
   for (int b = kDof - 1; b >= 0; --b) {
-    const Eigen::Matrix<double, kLinks, 1> rb = l.r.col(b) * p[b];
-    beta += l.b.col(b) * p[b];
+    const Eigen::Matrix<double, kLinks, 1> rb = r.col(b) * p[b];
+    beta += b_rows.col(b) * p[b];
     rho += rb;
-    Q.col(b) = l.r.col(b).cwiseProduct(beta) + l.b.col(b).cwiseProduct(rho - rb);
+    Q.col(b) = r.col(b).cwiseProduct(beta) + b_rows.col(b).cwiseProduct(rho - rb);
   }
   Eigen::Matrix<double, kDof, kActuated> J;
   J.col(0) = -(Q.row(0) + Q.row(1)).transpose();
@@ -119,9 +114,10 @@ MatQ lower_product(const MatQ& T, const MatQ& X) noexcept {
 }
 
 void complete_form(const MatQ& Sd, const VecQ& p, PhForm& f) noexcept {
-  const Links r = link_rows(Sd, f.T);
-  f.S = skew_product<kDof>(gyroscopic_factor(r, p), f.T);
-  const Partials X = partials(r);
+  LinkRows b, r;
+  link_rows(Sd, f.T, b, r);
+  f.S = skew_product<kDof>(gyroscopic_factor(b, r, p), f.T);
+  const Partials X = partials(b, r);
   for (int i = 0; i < kActuated; ++i) f.dT[i] = lower_product(f.T, X[i]);  // dT_i = T X_i
 }
 
@@ -158,11 +154,9 @@ Status ph_rate_at(const ModelTerms& m, const VecQ& dq, PhRate& f, VecQ& p) noexc
   const Status s = inverse_cholesky_factor(m.M, f.T, &f.T_inv);
   if (s != Status::kOk) return s;
   p = lower_times(f.T_inv, dq);
-  const Links l = link_rows(m.Sd, f.T);
-  f.b = l.b;
-  f.r = l.r;
+  link_rows(m.Sd, f.T, f.b, f.r);
   f.w = link_rates(dq);
-  f.J = gyroscopic_factor(l, p);
+  f.J = gyroscopic_factor(f.b, f.r, p);
   return Status::kOk;
 }
 
