@@ -87,7 +87,7 @@ template <int N>
 typename RobotModel<N>::Trig RobotModel<N>::trig(const Vec& q) const noexcept {
   const Vec phi = A_ * q;
   Trig t;
-  for (int i = 0; i < N; ++i) math::sincos(phi[i], t.s[i], t.c[i]);
+  math::sincos(phi.data(), t.s.data(), t.c.data(), N);
   return t;
 }
 

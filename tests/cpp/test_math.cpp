@@ -5,8 +5,10 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <random>
+#include <vector>
 
 #include "bipedpbc/math.hpp"
 
@@ -80,6 +82,40 @@ TEST(Math, SinAndCosSpecialValues) {
   EXPECT_EQ(c, std::cos(1e22));
 }
 
+TEST(Math, SinAndCosOfManyAnglesAreTheSingleAnglesBits) {
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> angle(-7.0, 7.0);
+  std::vector<double> x(1001);
+  for (double& v : x) v = angle(rng);
+  x[0] = -0.0;
+  x[1] = 1e-300;
+  x[2] = 0x1.921fb54442d18p-1;  // pi/4
+  x[3] = -0x1.921fb54442d19p-1;
+  x[4] = 3e4;
+  for (const int n : {1, 2, 5, 7, 1001}) {
+    std::vector<double> s(n), c(n);
+    math::sincos(x.data(), s.data(), c.data(), n);
+    for (int i = 0; i < n; ++i) {
+      double s1, c1;
+      math::sincos(x[i], s1, c1);
+      ASSERT_EQ(std::memcmp(&s1, &s[i], sizeof s1), 0) << n << " angles, sin(" << x[i] << ")";
+      ASSERT_EQ(std::memcmp(&c1, &c[i], sizeof c1), 0) << n << " angles, cos(" << x[i] << ")";
+    }
+  }
+  // One angle beyond the reduction or not a number: each angle as on its own.
+  const double mixed[] = {0.3, 1e22, NAN, -2.0, INFINITY};
+  double s[5], c[5];
+  math::sincos(mixed, s, c, 5);
+  EXPECT_EQ(s[1], std::sin(1e22));
+  EXPECT_TRUE(std::isnan(s[2]) && std::isnan(c[4]));
+  for (const int i : {0, 3}) {
+    double s1, c1;
+    math::sincos(mixed[i], s1, c1);
+    EXPECT_EQ(s1, s[i]);
+    EXPECT_EQ(c1, c[i]);
+  }
+}
+
 TEST(Math, Atan2IsWithinOneUlp) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> unit(-1.0, 1.0), exponent(-30.0, 30.0);
@@ -91,6 +127,19 @@ TEST(Math, Atan2IsWithinOneUlp) {
   }
   EXPECT_LT(worst, 1.0);
   std::printf("atan2: largest error %.3f ulp\n", worst);
+}
+
+TEST(Math, Atan2IsWithinOneUlpForHugeAndTinyRatios) {
+  // Quotients whose exact residual would over- or underflow take the plain division.
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> unit(0.5, 1.0), exponent(-1070.0, 1020.0);
+  double worst = 0;
+  for (int i = 0; i < 100000; ++i) {
+    const double y = (i % 2 ? -1 : 1) * unit(rng) * std::exp2(std::floor(exponent(rng))),
+                 x = (i % 3 ? 1 : -1) * unit(rng) * std::exp2(std::floor(exponent(rng)));
+    worst = std::max(worst, ulps(math::atan2(y, x), atan2l(y, x)));
+  }
+  EXPECT_LT(worst, 1.0);
 }
 
 TEST(Math, Atan2SpecialValuesAreTheCStandards) {

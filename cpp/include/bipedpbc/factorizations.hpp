@@ -82,39 +82,42 @@ typename Ldlt<N>::Vec ldlt_solve(const Ldlt<N>& f, const typename Ldlt<N>::Vec& 
 template <int N>
 Status inverse_cholesky_factor(const Eigen::Matrix<double, N, N>& M, Eigen::Matrix<double, N, N>& T,
                                Eigen::Matrix<double, N, N>* T_inv = nullptr) noexcept {
-  Eigen::Matrix<double, N, N> U;  // upper triangle only
+  Eigen::Matrix<double, N, N> own;
+  Eigen::Matrix<double, N, N>& L = T_inv ? *T_inv : own;  // L = U', lower: U(i, k) is L(k, i)
 #pragma GCC unroll 8
   for (int k = N - 1; k >= 0; --k) {
     double x = M(k, k);
 #pragma GCC unroll 8
-    for (int m = k + 1; m < N; ++m) x -= U(k, m) * U(k, m);
+    for (int m = k + 1; m < N; ++m) x -= L(m, k) * L(m, k);
     if (x <= 0.0) return Status::kNotPositiveDefinite;
     x = std::sqrt(x);
-    U(k, k) = x;
+    L(k, k) = x;
     const double r = 1.0 / x;
 #pragma GCC unroll 8
     for (int i = k - 1; i >= 0; --i) {
       double y = M(i, k);
 #pragma GCC unroll 8
-      for (int m = k + 1; m < N; ++m) y -= U(i, m) * U(k, m);
-      U(i, k) = y * r;
+      for (int m = k + 1; m < N; ++m) y -= L(m, i) * L(m, k);
+      L(k, i) = y * r;
     }
   }
   // T' = U^{-1} (upper), by back substitution row by row from the bottom: T(j, i) = (U^{-1})(i, j).
-  T.setZero();
 #pragma GCC unroll 8
   for (int i = N - 1; i >= 0; --i) {
-    const double d = 1.0 / U(i, i);
+    const double d = 1.0 / L(i, i);
     T(i, i) = d;
 #pragma GCC unroll 8
     for (int j = i + 1; j < N; ++j) {
       double y = 0.0;
 #pragma GCC unroll 8
-      for (int m = i + 1; m <= j; ++m) y += U(i, m) * T(j, m);
+      for (int m = i + 1; m <= j; ++m) y += L(m, i) * T(j, m);
       T(j, i) = -y * d;
     }
   }
-  if (T_inv) *T_inv = U.transpose().template triangularView<Eigen::Lower>();
+#pragma GCC unroll 8
+  for (int c = 1; c < N; ++c)
+#pragma GCC unroll 8
+    for (int r = 0; r < c; ++r) T(r, c) = L(r, c) = 0.0;
   return T.allFinite() ? Status::kOk : Status::kNotFinite;
 }
 

@@ -218,6 +218,10 @@ class Model {
   /// ddq = M^-1 (B u - bias) with M factored in f.
   static VecQ solve_dynamics(const Ldlt<kDof>& f, const VecQ& bias, const VecU& u) noexcept;
   Vec2 point_position(const VecQ& coeff, const LinkTrig& t) const noexcept;
+  // mass_matrix_at and sine_weights written into the caller's matrix (complete_terms' own, with no
+  // copy of a returned one).
+  void mass_matrix_into(const LinkTrig& t, MatQ& M) const noexcept;
+  void sine_weights_into(const LinkTrig& t, MatQ& Sd) const noexcept;
   /// The terms of (dM/dt) ddq + dh/dt linear in ddq, from Sd, A dq, A ddq, and the others, from
   /// t and A dq (model.cpp).
   static VecQ rate_terms_linear_in_ddq(const MatQ& Sd, const VecQ& dphi, const VecQ& ddphi) noexcept;

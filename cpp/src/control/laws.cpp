@@ -68,9 +68,10 @@ Status ida_pbc_law(const BasicOutputPolynomial<N>& h_, const MatN<N - 1>& R1_, c
   const auto Taa = f.T.template topLeftCorner<na, na>();
   const auto Li = f.T_inv.template topLeftCorner<na, na>();
 
-  // Errors (paper §III-B): q~ = q_a - q_d, p~ = p_a - T_aa^{-1} dq_d.
-  const VecA dqd = dhd * m.dtheta;
-  const VecA pd = lower_times(Li, dqd);
+  // Errors (paper §III-B): q~ = q_a - q_d, p~ = p_a - T_aa^{-1} dq_d, with dq_d = h_d' dtheta and
+  // c = T_aa^{-1} h_d' (which dp_d needs as well): p_d = c dtheta.
+  const VecA c = lower_times(Li, dhd);
+  const VecA pd = c * m.dtheta;
   const VecA& q_tilde = out.y;
   out.q_tilde = q_tilde;
   out.p_tilde = p.template head<na>() - pd;
@@ -85,17 +86,16 @@ Status ida_pbc_law(const BasicOutputPolynomial<N>& h_, const MatN<N - 1>& R1_, c
   const VecN<N> Minv_grad = lower_times(f.T, lower_transpose_times(f.T, m.theta_grad));
   const double ddtheta0 = m.theta_curvature - Minv_grad.dot(m.bias);
   const VecA g = Minv_grad.template head<na>();
-  const VecA c = lower_times(Li, dhd);  // coefficient of ddtheta in dp_d
 
   // (18): v_c = T_au dV/dq_u - S_au p_u.
   const VecA T_au = f.T.template block<1, na>(iu, 0).transpose();
   out.v_c = T_au * f.grad_V[iu] - f.S_au() * p[iu];
   // (21), without its ddtheta part (in c g' u). Its terms with T_aa^{-1} in front share one product:
   //   d/dt(T_aa^{-1}) (dq_d - R1 q~) = -T_aa^{-1} dT_aa/dt e (d/dt T_aa^{-1} = -T_aa^{-1} dT_aa/dt T_aa^{-1}),
-  //   dp_d without its first term = T_aa^{-1} (h_d'' dtheta^2 + h_d' ddtheta0), and -T_aa^{-1} R1 T_aa p~;
+  //   dp_d without its first term = T_aa^{-1} (h_d'' dtheta^2 + h_d' ddtheta0), and -T_aa^{-1} R1 T_aa p~
+  //   with T_aa p~ = dq_a - dq_d = dy (T_aa p_a = (T p)_a = dq_a, T lower triangular);
   // and -S_aa p_d + S_aa T_aa^{-1} R1 q~ = -S_aa e, -R2 (T_aa^{-1} R1 q~ + p~) = -R2 w2.
-  const VecA under_Li = -f.template dT_dt_times<na>(e) + ddhd * (m.dtheta * m.dtheta) + dhd * ddtheta0 -
-                        R1_ * lower_times(Taa, p_tilde);
+  const VecA under_Li = -f.template dT_dt_times<na>(e) + ddhd * (m.dtheta * m.dtheta) + dhd * ddtheta0 - R1_ * out.dy;
   const VecA vt0 = lower_times(Li, under_Li) - f.S_aa_times(e) -
                    lower_transpose_times(Taa, VecA(q_tilde - f.grad_V.template head<na>())) - R2w2;
   // T_aa' u = v_c + vt0 + c (g' u): u = T_aa^{-T} (v_c + vt0) + T_aa^{-T} c (g' u), and T_aa^{-T} = Li'.

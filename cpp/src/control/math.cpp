@@ -23,7 +23,6 @@ Sum two_product(double a, double b) noexcept {
   return {p, ((ah * bh - p) + ah * bl + al * bh) + al * bl};
 }
 
-constexpr double factorial(int n) { return n <= 1 ? 1.0 : n * factorial(n - 1); }
 constexpr double kTwoOverPi = 0x1.45f306dc9c883p-1;
 constexpr double kRoundShift = 0x1.8p52;  // (v + shift) - shift rounds v to an integer, ties to even
 // pi/2 in three parts: the first two have 33 significant bits, so k times them is exact for
@@ -32,12 +31,16 @@ constexpr double kPio2Part1 = 0x1.921fb54400000p+0;
 constexpr double kPio2Part2 = 0x1.0b4611a600000p-34;
 constexpr double kPio2Part3 = 0x1.3198a2e037073p-69;
 
-// Taylor coefficients on |r| <= pi/4: the first omitted term of sin (r^19/19!) is 1e-19 of r,
-// of cos (r^18/18!) 3e-18 of 1, both far below half an ulp.
-constexpr double kSin[] = {-1 / factorial(3),  1 / factorial(5),  -1 / factorial(7),  1 / factorial(9),
-                           -1 / factorial(11), 1 / factorial(13), -1 / factorial(15), 1 / factorial(17)};
-constexpr double kCos[] = {1 / factorial(4),  -1 / factorial(6),  1 / factorial(8),   -1 / factorial(10),
-                           1 / factorial(12), -1 / factorial(14), 1 / factorial(16)};
+// sin(r) = r + r z P(z) and cos(r) = 1 - z/2 + z^2 Q(z), z = r^2 <= (pi/4)^2: P and Q are
+// near-minimax (Chebyshev) fits on that interval with the leading coefficients -1/6 and 1/24
+// held at their doubles (mpmath, 200 bits: tools/fit_math_polynomials.py). Rounded, r z P is
+// within 6.0e-18 of its exact value relative to r and z^2 Q within 1.1e-18, no more than the
+// error of rounding -1/6 and 1/24 themselves (Taylor's series needs eight and seven terms).
+constexpr double kSin[] = {-0x1.5555555555555p-3, 0x1.1111111110ea3p-7,  -0x1.a01a019f61f60p-13,
+                           0x1.71de3916eea5cp-19, -0x1.ae6263e8ce152p-26, 0x1.5fbc0d81bb008p-33,
+                           -0x1.d3ea88e11c181p-42};
+constexpr double kCos[] = {0x1.5555555555555p-5,   -0x1.6c16c16c16890p-10, 0x1.a01a019f3a594p-16,
+                           -0x1.27e4fa1396adbp-22, 0x1.1eeb7208a373bp-29,  -0x1.908a25658b24cp-37};
 
 template <int N>
 double horner(const double (&p)[N], double z) noexcept {
@@ -82,15 +85,14 @@ constexpr double kAtanLo[] = {0.0,
                               0x1.2419a87f2a458p-56,
                               -0x1.8c34d25aadef6p-56,
                               0x1.1a62633145c07p-55};
-// Taylor coefficients of atan(u)/u - 1 in u^2 on |u| <= 0.1: the first omitted term (u^17/17)
-// is 6e-18 of u.
-constexpr double kAtan[] = {-1.0 / 3, 1.0 / 5, -1.0 / 7, 1.0 / 9, -1.0 / 11, 1.0 / 13, -1.0 / 15, 1.0 / 17};
+// atan(u) = u + u z R(z), z = u^2 <= 1/100, R fitted as P and Q above: within 1.1e-18 of
+// atan(u) relative to u (Taylor's series needs eight terms).
+constexpr double kAtan[] = {-0x1.5555555555555p-2, 0x1.9999999998ac9p-3,  -0x1.2492491fd6ef0p-3,
+                            0x1.c71c5e85c639bp-4,  -0x1.744b99d75e148p-4, 0x1.33f57be22c21cp-4};
 constexpr double kPiHi = 0x1.921fb54442d18p+1, kPiLo = 0x1.1a62633145c07p-53;
 constexpr double kPio2Hi = 0x1.921fb54442d18p+0, kPio2Lo = 0x1.1a62633145c07p-54;
 
-}  // namespace
-
-void sincos(double x, double& s, double& c) noexcept {
+inline void sincos_one(double x, double& s, double& c) noexcept {
   if (!(std::fabs(x) <= kReductionLimit)) {
     if (std::isfinite(x)) {
       s = std::sin(x);
@@ -124,6 +126,14 @@ void sincos(double x, double& s, double& c) noexcept {
   }
 }
 
+}  // namespace
+
+void sincos(double x, double& s, double& c) noexcept { sincos_one(x, s, c); }
+
+void sincos(const double* x, double* s, double* c, int n) noexcept {
+  for (int k = 0; k < n; ++k) sincos_one(x[k], s[k], c[k]);
+}
+
 double atan2(double y, double x) noexcept {
   if (std::isnan(x) || std::isnan(y)) return x + y;
   if (y == 0.0) return std::signbit(x) ? std::copysign(kPiHi, y) : y;
@@ -138,26 +148,32 @@ double atan2(double y, double x) noexcept {
   const double ax = std::fabs(x), ay = std::fabs(y);
   const bool steep = ay > ax;
   const double num = steep ? ax : ay, den = steep ? ay : ax;
-  const double t = num / den;
-  // What the division rounded off, t_lo = (num - t den) / den, enters as atan' t_lo (skipped
-  // where the exact product could over- or underflow).
-  double t_lo = 0.0;
+  // t = num/den from one reciprocal: what its two roundings lost, t_lo = (num - t den)/den, is
+  // carried on (skipped where the exact product could over- or underflow; there t is the quotient).
+  double t, t_lo = 0.0;
   if (den < 0x1p900 && num > 0x1p-900) {
+    const double inv_den = 1.0 / den;
+    t = num * inv_den;
     const Sum p = two_product(t, den);
-    t_lo = ((num - p.s) - p.e) / den;
+    t_lo = ((num - p.s) - p.e) * inv_den;
+  } else {
+    t = num / den;
   }
   // atan(t) = atan(c) + atan(u), u = (t - c) / (1 + t c), c = i/8 the nearest (c = 0 below 0.1,
   // so that |u| stays small against atan(t) in every bucket); t - c is exact (Sterbenz).
   const int i = t < 0.1 ? 0 : static_cast<int>(t * 8.0 + 0.5);
   const double cc = i * 0.125;
-  // u to a fraction of an ulp: the denominator d = 1 + t c exactly (hi + lo), then u's residual.
+  // u to a fraction of an ulp: the denominator d = 1 + t c exactly (hi + lo), u from its
+  // reciprocal, then u's residual, with t_lo through du/dt = (1 - u c)/d (|u| <= 1/10, so the
+  // factor 1/(1 + u^2) of atan' on these small terms is below a hundredth of an ulp).
   const double du = t - cc;
   const Sum tc = two_product(t, cc);
   const double d = 1.0 + tc.s, d_lo = ((1.0 - d) + tc.s) + tc.e;
-  const double u = du / d;
+  const double inv_d = 1.0 / d;
+  const double u = du * inv_d;
   const Sum ud = two_product(u, d);
-  const double u_lo = (((du - ud.s) - ud.e) - u * d_lo) / d;
-  const double atan_u = u + (u * (u * u * horner(kAtan, u * u)) + (u_lo + t_lo / (1.0 + t * t)));
+  const double u_lo = ((((du - ud.s) - ud.e) - u * d_lo) + t_lo * (1.0 - u * cc)) * inv_d;
+  const double atan_u = u + (u * (u * u * horner(kAtan, u * u)) + u_lo);
   double base_hi = 0.0, base_lo = 0.0, sign = 1.0;
   if (x < 0) {
     base_hi = steep ? kPio2Hi : kPiHi;

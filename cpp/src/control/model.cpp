@@ -80,28 +80,53 @@ void Model::setup(const Parameters& parameters) noexcept {
 
 // ---- the constant angle map A, without multiplications (angles() in model.hpp) -------------
 
-MatQ Model::congruence(const MatQ& X) noexcept {
-  // Y = X A column by column, then A' Y row by row (the columns of A are the patterns above;
-  // the last, all ones, is the sum of all five, formed from the partial sums).
+namespace {
+// Z = A' X A: Y = X A column by column, then A' Y row by row (the columns of A are the patterns
+// above; the last, all ones, is the sum of all five, formed from the partial sums).
+void congruence_into(const MatQ& X, MatQ& Z) noexcept {
   MatQ Y;
   Y.col(0) = -(X.col(0) + X.col(1));
   Y.col(1) = -(X.col(3) + X.col(4));
   Y.col(2) = X.col(0);
   Y.col(3) = X.col(4);
   Y.col(4) = X.col(2) - Y.col(0) - Y.col(1);
-  MatQ Z;
   Z.row(0) = -(Y.row(0) + Y.row(1));
   Z.row(1) = -(Y.row(3) + Y.row(4));
   Z.row(2) = Y.row(0);
   Z.row(3) = Y.row(4);
   Z.row(4) = Y.row(2) - Z.row(0) - Z.row(1);
+}
+
+// A' W A with W_jk = -Sd_jk (a_j - a_k): dM/dq_i for a = A e_i, and dM/dt for a = A dq.
+void mass_matrix_derivative_into(const MatQ& Sd, const VecQ& a, MatQ& dM) noexcept {
+  MatQ W;
+#pragma GCC unroll 5
+  for (int j = 0; j < kDof; ++j) {
+    W(j, j) = 0.0;
+#pragma GCC unroll 5
+    for (int k = j + 1; k < kDof; ++k) W(j, k) = W(k, j) = -Sd(j, k) * (a[j] - a[k]);
+  }
+  congruence_into(W, dM);
+}
+
+void mass_matrix_rate_into(const MatQ& Sd, const VecQ& dq, MatQ& dM) noexcept {
+  // sum_i dq_i (A_ji - A_ki) = dphi_j - dphi_k with dphi = A (dq1..dq4, 0): dq5 cancels exactly.
+  VecQ dqa = dq;
+  dqa[4] = 0.0;
+  mass_matrix_derivative_into(Sd, Model::angles(dqa), dM);
+}
+}  // namespace
+
+MatQ Model::congruence(const MatQ& X) noexcept {
+  MatQ Z;
+  congruence_into(X, Z);
   return Z;
 }
 
 LinkTrig Model::trig(const VecQ& q) const noexcept {
   const VecQ phi = angles(q);
   LinkTrig t;
-  for (int k = 0; k < kDof; ++k) math::sincos(phi[k], t.s[k], t.c[k]);
+  math::sincos(phi.data(), t.s.data(), t.c.data(), kDof);
   return t;
 }
 
@@ -170,20 +195,20 @@ Model::ThetaTerms Model::theta_terms_at(const LinkTrig& t, const VecQ& v) const 
   // x'' = -sum_k a_k sin(phi_k) phi_k'^2 (phi'' = 0), likewise z with (cos, -sin).
   const double a0 = hip_[kStanceTibia], a1 = hip_[kStanceFemur];
   const double x = a0 * t.s[0] + a1 * t.s[1], z = a0 * t.c[0] + a1 * t.c[1];
-  const double r2 = x * x + z * z;
+  const double inv_r2 = 1.0 / (x * x + z * z);
   const double xc0 = a0 * t.c[0], xc1 = a1 * t.c[1];  // dx/dphi_k
   const double zs0 = -a0 * t.s[0], zs1 = -a1 * t.s[1];  // dz/dphi_k
   ThetaTerms r;
   r.theta = theta_at(t);
   // d theta/dphi_k = (z dx/dphi_k - x dz/dphi_k) / r2 for k = 0, 1, then through A'.
-  const double g0 = (z * xc0 - x * zs0) / r2, g1 = (z * xc1 - x * zs1) / r2;
+  const double g0 = (z * xc0 - x * zs0) * inv_r2, g1 = (z * xc1 - x * zs1) * inv_r2;
   r.grad << -(g0 + g1), 0.0, g0, 0.0, g0 + g1;
   const double dphi1 = v[4] - v[0], dphi0 = dphi1 + v[2];  // as in angles()
   const double dx = xc0 * dphi0 + xc1 * dphi1, dz = zs0 * dphi0 + zs1 * dphi1;
   const double w0 = a0 * dphi0 * dphi0, w1 = a1 * dphi1 * dphi1;
   const double ddx = -(w0 * t.s[0] + w1 * t.s[1]), ddz = -(w0 * t.c[0] + w1 * t.c[1]);
   const double cross = z * dx - x * dz;
-  r.curvature = (z * ddx - x * ddz) / r2 - 2.0 * cross * (x * dx + z * dz) / (r2 * r2);
+  r.curvature = ((z * ddx - x * ddz) - 2.0 * cross * (x * dx + z * dz) * inv_r2) * inv_r2;
   return r;
 }
 
@@ -212,6 +237,12 @@ Vec2 Model::stance_force_at(const LinkTrig& t, const VecQ& dq, const VecQ& ddq) 
 MatQ Model::mass_matrix(const VecQ& q) const noexcept { return mass_matrix_at(trig(q)); }
 
 MatQ Model::mass_matrix_at(const LinkTrig& t) const noexcept {
+  MatQ M;
+  mass_matrix_into(t, M);
+  return M;
+}
+
+void Model::mass_matrix_into(const LinkTrig& t, MatQ& M) const noexcept {
   MatQ Mphi;
 #pragma GCC unroll 5
   for (int j = 0; j < kDof; ++j) {
@@ -221,13 +252,18 @@ MatQ Model::mass_matrix_at(const LinkTrig& t) const noexcept {
       Mphi(j, k) = Mphi(k, j) = D_(j, k) * (t.c[j] * t.c[k] + t.s[j] * t.s[k]);
     }
   }
-  MatQ M = congruence(Mphi);
+  congruence_into(Mphi, M);
   M.diagonal() += rotor_;
-  return M;
 }
 
 MatQ Model::sine_weights(const LinkTrig& t) const noexcept {
-  MatQ Sd;  // D_jk sin(phi_j - phi_k), antisymmetric
+  MatQ Sd;
+  sine_weights_into(t, Sd);
+  return Sd;
+}
+
+void Model::sine_weights_into(const LinkTrig& t, MatQ& Sd) const noexcept {
+  // D_jk sin(phi_j - phi_k), antisymmetric
 #pragma GCC unroll 5
   for (int j = 0; j < kDof; ++j) {
     Sd(j, j) = 0.0;
@@ -237,7 +273,6 @@ MatQ Model::sine_weights(const LinkTrig& t) const noexcept {
       Sd(k, j) = -Sd(j, k);
     }
   }
-  return Sd;
 }
 
 void Model::mass_matrix_partials(const VecQ& q, std::array<MatQ, kActuated>& dM) const noexcept {
@@ -247,18 +282,8 @@ void Model::mass_matrix_partials(const VecQ& q, std::array<MatQ, kActuated>& dM)
 void Model::mass_matrix_partials_at(const LinkTrig& t, std::array<MatQ, kActuated>& dM) const noexcept {
   const MatQ Sd = sine_weights(t);
 #pragma GCC unroll 5
-  for (int i = 0; i < kActuated; ++i) {
-    // dM_phi_jk/dq_i = -D_jk sin(phi_j - phi_k) (A_ji - A_ki), with A_:i = angles(e_i)
-    const VecQ a = angles(VecQ::Unit(i));
-    MatQ dMphi;
-#pragma GCC unroll 5
-    for (int j = 0; j < kDof; ++j) {
-      dMphi(j, j) = 0.0;
-#pragma GCC unroll 5
-      for (int k = j + 1; k < kDof; ++k) dMphi(j, k) = dMphi(k, j) = -Sd(j, k) * (a[j] - a[k]);
-    }
-    dM[i] = congruence(dMphi);
-  }
+  for (int i = 0; i < kActuated; ++i)  // dM_phi_jk/dq_i = -D_jk sin(phi_j - phi_k) (A_ji - A_ki)
+    mass_matrix_derivative_into(Sd, angles(VecQ::Unit(i)), dM[i]);
 }
 
 MatQ Model::mass_matrix_rate_at(const LinkTrig& t, const VecQ& dq) const noexcept {
@@ -266,18 +291,9 @@ MatQ Model::mass_matrix_rate_at(const LinkTrig& t, const VecQ& dq) const noexcep
 }
 
 MatQ Model::mass_matrix_rate_at(const MatQ& Sd, const VecQ& dq) noexcept {
-  // sum_i dq_i (A_ji - A_ki) = dphi_j - dphi_k with dphi = A (dq1..dq4, 0): dq5 cancels exactly.
-  VecQ dqa = dq;
-  dqa[4] = 0.0;
-  const VecQ dphi = angles(dqa);
-  MatQ dMphi;
-#pragma GCC unroll 5
-  for (int j = 0; j < kDof; ++j) {
-    dMphi(j, j) = 0.0;
-#pragma GCC unroll 5
-    for (int k = j + 1; k < kDof; ++k) dMphi(j, k) = dMphi(k, j) = -Sd(j, k) * (dphi[j] - dphi[k]);
-  }
-  return congruence(dMphi);
+  MatQ dM;
+  mass_matrix_rate_into(Sd, dq, dM);
+  return dM;
 }
 
 MatQ Model::coriolis_matrix(const VecQ& q, const VecQ& dq) const noexcept {
@@ -326,13 +342,13 @@ void Model::complete_terms(ModelTerms& m, const VecQ& dq, unsigned have, unsigne
   }
   // dM/dt needs the sine weights as well: formed once for it and the bias ([6] reads both).
   const bool make_weights = (need & (ModelTerms::kSineWeights | ModelTerms::kMassRate)) && !(have & ModelTerms::kSineWeights);
-  if (make_weights) m.Sd = sine_weights(m.trig);
+  if (make_weights) sine_weights_into(m.trig, m.Sd);
   const bool weights = make_weights || (have & ModelTerms::kSineWeights);
   if (need & ModelTerms::kBias)  // the same bits with the weights at hand or without
     m.bias = weights ? bias_forces_at(m.trig, m.Sd, dq) : bias_forces_at(m.trig, dq);
-  if (need & ModelTerms::kMass) m.M = mass_matrix_at(m.trig);
+  if (need & ModelTerms::kMass) mass_matrix_into(m.trig, m.M);
   if (need & (ModelTerms::kMassFactor & ~ModelTerms::kMass)) m.mass_factored = ldlt(m.M, m.mass_factor);
-  if (need & ModelTerms::kMassRate) m.dM = mass_matrix_rate_at(m.Sd, dq);
+  if (need & ModelTerms::kMassRate) mass_matrix_rate_into(m.Sd, dq, m.dM);
   if (need & ModelTerms::kGravity) m.gravity = gravity_vector_at(m.trig);
 }
 
