@@ -31,7 +31,7 @@ Status rank_one_solution(const VecN<R>& a, const VecN<R>& b, const VecN<R>& g, V
 // gamma = grad_a - M_au grad_u / M_uu and d0 = curvature - grad_u N_u / M_uu.
 template <int N>
 struct UnactuatedReduction {
-  VecN<N - 1> Mau;
+  VecN<N - 1> Mau, Mau_over_Muu;
   double Muu;
   MatN<N - 1> Mbar;
   VecN<N - 1> Nbar, gamma;
@@ -44,11 +44,13 @@ UnactuatedReduction<N> unactuated_reduction(const BasicModelTerms<N>& m) noexcep
   UnactuatedReduction<N> r;
   r.Mau = m.M.template block<na, 1>(0, iu);
   r.Muu = m.M(iu, iu);
+  const double inv_Muu = 1.0 / r.Muu;
   const double grad_u = m.theta_grad[iu];
-  r.Mbar = m.M.template topLeftCorner<na, na>() - r.Mau * r.Mau.transpose() / r.Muu;
-  r.Nbar = m.bias.template head<na>() - r.Mau * (m.bias[iu] / r.Muu);
-  r.gamma = m.theta_grad.template head<na>() - r.Mau * (grad_u / r.Muu);
-  r.d0 = m.theta_curvature - grad_u * m.bias[iu] / r.Muu;
+  r.Mau_over_Muu = r.Mau * inv_Muu;
+  r.Mbar = m.M.template topLeftCorner<na, na>() - (r.Mau * r.Mau.transpose()) * inv_Muu;  // symmetric, bit for bit
+  r.Nbar = m.bias.template head<na>() - r.Mau_over_Muu * m.bias[iu];
+  r.gamma = m.theta_grad.template head<na>() - r.Mau_over_Muu * grad_u;
+  r.d0 = m.theta_curvature - grad_u * m.bias[iu] * inv_Muu;
   return r;
 }
 }  // namespace
@@ -119,21 +121,20 @@ Status passivity_hzd_law(const BasicOutputPolynomial<N>& h_, const MatN<N - 1>& 
   constexpr int na = N - 1, iu = N - 1;
   // (5): Mbar, Nbar, and theta's acceleration from the unactuated row.
   const UnactuatedReduction<N> red = unactuated_reduction<N>(m);
-  const VecA& Mau = red.Mau;
   const double Muu = red.Muu;
   const MatA& Mbar = red.Mbar;
   const VecA& Nbar = red.Nbar;
-  // dMbar/dt from dM/dt.
-  const MatN<N>& dMt = m.dM;
-  const VecA dMau = dMt.template block<na, 1>(0, iu);
-  const double dMuu = dMt(iu, iu);
-  const MatA dMbar = dMt.template topLeftCorner<na, na>() - (dMau * Mau.transpose() + Mau * dMau.transpose()) / Muu +
-                     Mau * Mau.transpose() * (dMuu / (Muu * Muu));
-  const MatA L = 0.5 * dMbar;
-
   VecA hd, dhd, ddhd;
   constraint_outputs<N>(h_, q, dq, m, out, hd, dhd, ddhd);
   const VecA &y = out.y, &dy = out.dy;
+  // L dy = dMbar/dt dy / 2 without forming dMbar: with s = M_au / M_uu, Mbar = M_aa - s M_ua, so
+  // dMbar = dM_aa - (dM_au s' + s dM_ua) + s s' dM_uu.
+  const MatN<N>& dM = m.dM;
+  const VecA dMau = dM.template block<na, 1>(0, iu);
+  const VecA& s_au = red.Mau_over_Muu;
+  const double s_dy = s_au.dot(dy);
+  const VecA dMbar_dy =
+      dM.template topLeftCorner<na, na>() * dy - dMau * s_dy - s_au * (dMau.dot(dy) - dM(iu, iu) * s_dy);
   // ddtheta = ddtheta0 + g' u without factoring M: ddtheta = gamma' ddq_a + d0 and
   // ddq_a = Mbar^{-1} (u - Nbar), so g = Mbar^{-1} gamma (the Schur complement's 4 x 4 solve)
   // and ddtheta0 = d0 - g' Nbar.
@@ -142,11 +143,12 @@ Status passivity_hzd_law(const BasicOutputPolynomial<N>& h_, const MatN<N - 1>& 
   const VecA g = ldlt_solve(Mbar_factor, red.gamma);
   const double ddtheta0 = red.d0 - g.dot(Nbar);
   // hdd_d = h_d'' dtheta^2 + h_d' (ddtheta0 + g' u): u = r + (Mbar h_d') g' u.
-  const VecA r = Mbar * (ddhd * (m.dtheta * m.dtheta) + dhd * ddtheta0) - Kp_ * y - (L + Kd_) * dy + Nbar;
-  const Status s = rank_one_solution<na>(r, Mbar * dhd, g, out.u);
+  const VecA Mbar_dhd = Mbar * dhd, Kp_y = Kp_ * y, Kd_dy = Kd_ * dy;
+  const VecA r = (Mbar * ddhd) * (m.dtheta * m.dtheta) + Mbar_dhd * ddtheta0 - Kp_y - 0.5 * dMbar_dy - Kd_dy + Nbar;
+  const Status s = rank_one_solution<na>(r, Mbar_dhd, g, out.u);
   if (s != Status::kOk) return s;
-  out.lyapunov = 0.5 * dy.dot(Mbar * dy) + 0.5 * y.dot(Kp_ * y);
-  out.lyapunov_rate = -dy.dot(Kd_ * dy);
+  out.lyapunov = 0.5 * dy.dot(Mbar * dy) + 0.5 * y.dot(Kp_y);
+  out.lyapunov_rate = -dy.dot(Kd_dy);
   return Status::kOk;
 }
 
