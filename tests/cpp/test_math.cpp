@@ -129,17 +129,24 @@ TEST(Math, Atan2IsWithinOneUlp) {
   std::printf("atan2: largest error %.3f ulp\n", worst);
 }
 
-TEST(Math, Atan2IsWithinOneUlpForHugeAndTinyRatios) {
-  // Quotients whose exact residual would over- or underflow take the plain division.
+TEST(Math, Atan2IsWithinOneUlpForHugeAndTinyOperands) {
+  // Both operands near an end of the range (their quotient's residual would over- or underflow
+  // unscaled), or far apart (the quotient itself near an end).
   std::mt19937_64 rng(12);
-  std::uniform_real_distribution<double> unit(0.5, 1.0), exponent(-1070.0, 1020.0);
+  std::uniform_real_distribution<double> unit(0.5, 1.0), exponent(-1070.0, 1020.0), near(-3.0, 3.0);
   double worst = 0;
-  for (int i = 0; i < 100000; ++i) {
-    const double y = (i % 2 ? -1 : 1) * unit(rng) * std::exp2(std::floor(exponent(rng))),
-                 x = (i % 3 ? 1 : -1) * unit(rng) * std::exp2(std::floor(exponent(rng)));
+  for (int i = 0; i < 200000; ++i) {
+    const double ey = std::floor(exponent(rng));
+    const double ex = i % 2 ? std::floor(exponent(rng)) : std::min(1020.0, std::max(-1070.0, ey + std::floor(near(rng))));
+    const double y = (i % 4 < 2 ? -1 : 1) * unit(rng) * std::exp2(ey), x = (i % 3 ? 1 : -1) * unit(rng) * std::exp2(ex);
     worst = std::max(worst, ulps(math::atan2(y, x), atan2l(y, x)));
   }
   EXPECT_LT(worst, 1.0);
+  // Two the old guard got wrong by 1.3 ulp (both operands beyond 2^900, both below 2^-900).
+  EXPECT_LT(ulps(math::atan2(0x1.0a29289b6ef7bp+999, 0x1.0042633530f34p+1000),
+                 atan2l(0x1.0a29289b6ef7bp+999L, 0x1.0042633530f34p+1000L)), 1.0);
+  EXPECT_LT(ulps(math::atan2(0x1.09900c2599b7ep-906, 0x1.0004227ed1a3ep-905),
+                 atan2l(0x1.09900c2599b7ep-906L, 0x1.0004227ed1a3ep-905L)), 1.0);
 }
 
 TEST(Math, Atan2SpecialValuesAreTheCStandards) {

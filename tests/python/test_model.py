@@ -4,6 +4,9 @@ The C++ model is compared with the independent SymPy reference (reference_model.
 analytic derivatives with finite differences. States are seeded: q ~ 0.5 N(0, 1), dq ~ N(0, 1).
 """
 import json
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -467,3 +470,13 @@ def test_save_load_round_trip(tmp_path, other_parameters):
     assert loaded.to_json() == p.to_json()
     q = random_states(18, n=1)[0][0]
     np.testing.assert_array_equal(bp.Model(loaded).mass_matrix(q), bp.Model(p).mass_matrix(q))
+
+
+def test_the_cores_sin_cos_and_atan_polynomials_are_the_fit_tools():
+    # math.cpp's coefficients come from tools/fit_math_polynomials.py: the tool fits them again
+    # (mpmath, which sympy brings) and compares them with the source, bit for bit.
+    root = Path(__file__).resolve().parents[2]
+    r = subprocess.run([sys.executable, str(root / "tools" / "fit_math_polynomials.py"),
+                        "--check", str(root / "cpp" / "src" / "control" / "math.cpp")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr

@@ -78,7 +78,8 @@ typename Ldlt<N>::Vec ldlt_solve(const Ldlt<N>& f, const typename Ldlt<N>::Vec& 
 /// With P the index reversal, P M P = L L' (ordinary Cholesky), so M = U U' with U = P L P upper
 /// triangular, and M^{-1} = U^{-T} U^{-1}: T = U^{-T}. U is computed directly (Eigen::LLT's
 /// algorithm on P M P, with its pivot test), then inverted. With T_inv, T^{-1} = U' as well (free:
-/// it is the factor).
+/// it is the factor, built in *T_inv); T_inv must not be &T. Both strict upper triangles are zero.
+/// On kNotPositiveDefinite, T is untouched and *T_inv holds part of the factor.
 template <int N>
 Status inverse_cholesky_factor(const Eigen::Matrix<double, N, N>& M, Eigen::Matrix<double, N, N>& T,
                                Eigen::Matrix<double, N, N>* T_inv = nullptr) noexcept {

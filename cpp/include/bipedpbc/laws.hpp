@@ -56,7 +56,8 @@ Status check_gain(const MatN<R>& K) noexcept;
 // for IDA-PBC, its pH form there and the momenta p) and h_d as a polynomial: written once, for RABBIT's Law classes below
 // and for RobotLaw<N> (robot_laws.hpp). Compiled for N = 3, 5, 7 (laws.cpp; IDA-PBC with L = N links'
 // rows, and for RABBIT's PhRate, L = 4, where IdaPbc calls it).
-/// The paper's IDA-PBC law v = v_c + v_t, eqs. (18) and (21) (terms: kTheta, kBias).
+/// The paper's IDA-PBC law v = v_c + v_t, eqs. (18) and (21) (terms: kTheta, kBias). p must be
+/// f.T_inv dq, the momenta of f's factor (ph_rate_at gives both): the law uses T_aa p_a = dq_a.
 template <int N, int L>
 Status ida_pbc_law(const BasicOutputPolynomial<N>& h, const MatN<N - 1>& R1, const MatN<N - 1>& R2,
                    const BasicModelTerms<N>& m, const BasicPhRate<N, L>& f, const VecN<N>& p, const VecN<N>& q,

@@ -47,7 +47,8 @@ UnactuatedReduction<N> unactuated_reduction(const BasicModelTerms<N>& m) noexcep
   const double inv_Muu = 1.0 / r.Muu;
   const double grad_u = m.theta_grad[iu];
   r.Mau_over_Muu = r.Mau * inv_Muu;
-  r.Mbar = m.M.template topLeftCorner<na, na>() - (r.Mau * r.Mau.transpose()) * inv_Muu;  // symmetric, bit for bit
+  // The outer product first, then the scalar: Mbar symmetric bit for bit (ldlt reads one triangle).
+  r.Mbar = m.M.template topLeftCorner<na, na>() - (r.Mau * r.Mau.transpose()) * inv_Muu;
   r.Nbar = m.bias.template head<na>() - r.Mau_over_Muu * m.bias[iu];
   r.gamma = m.theta_grad.template head<na>() - r.Mau_over_Muu * grad_u;
   r.d0 = m.theta_curvature - grad_u * m.bias[iu] * inv_Muu;
@@ -127,8 +128,8 @@ Status passivity_hzd_law(const BasicOutputPolynomial<N>& h_, const MatN<N - 1>& 
   VecA hd, dhd, ddhd;
   constraint_outputs<N>(h_, q, dq, m, out, hd, dhd, ddhd);
   const VecA &y = out.y, &dy = out.dy;
-  // L dy = dMbar/dt dy / 2 without forming dMbar: with s = M_au / M_uu, Mbar = M_aa - s M_ua, so
-  // dMbar = dM_aa - (dM_au s' + s dM_ua) + s s' dM_uu.
+  // The paper's L = dMbar/dt / 2 is applied to dy without forming dMbar: with s = M_au / M_uu,
+  // Mbar = M_aa - s M_ua, so dMbar = dM_aa - (dM_au s' + s dM_ua) + s s' dM_uu.
   const MatN<N>& dM = m.dM;
   const VecA dMau = dM.template block<na, 1>(0, iu);
   const VecA& s_au = red.Mau_over_Muu;

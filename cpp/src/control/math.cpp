@@ -33,9 +33,10 @@ constexpr double kPio2Part3 = 0x1.3198a2e037073p-69;
 
 // sin(r) = r + r z P(z) and cos(r) = 1 - z/2 + z^2 Q(z), z = r^2 <= (pi/4)^2: P and Q are
 // near-minimax (Chebyshev) fits on that interval with the leading coefficients -1/6 and 1/24
-// held at their doubles (mpmath, 200 bits: tools/fit_math_polynomials.py). Rounded, r z P is
-// within 6.0e-18 of its exact value relative to r and z^2 Q within 1.1e-18, no more than the
-// error of rounding -1/6 and 1/24 themselves (Taylor's series needs eight and seven terms).
+// held at their doubles (mpmath, 200 bits: tools/fit_math_polynomials.py). With the coefficients
+// rounded (and evaluated exactly), r z P is within 6.0e-18 of its exact value relative to r and
+// z^2 Q within 1.1e-18, no more than the error of rounding -1/6 and 1/24 themselves (Taylor's
+// series needs eight and seven terms).
 constexpr double kSin[] = {-0x1.5555555555555p-3, 0x1.1111111110ea3p-7,  -0x1.a01a019f61f60p-13,
                            0x1.71de3916eea5cp-19, -0x1.ae6263e8ce152p-26, 0x1.5fbc0d81bb008p-33,
                            -0x1.d3ea88e11c181p-42};
@@ -147,11 +148,22 @@ double atan2(double y, double x) noexcept {
   // |angle| = base + sign atan(t), t = min/max of |x|, |y| in [0, 1].
   const double ax = std::fabs(x), ay = std::fabs(y);
   const bool steep = ay > ax;
-  const double num = steep ? ax : ay, den = steep ? ay : ax;
+  double num = steep ? ax : ay, den = steep ? ay : ax;
+  // Both scaled by a power of two (exactly) when den is near an end of the range, so that the
+  // residual below neither over- nor underflows; num <= den, so num cannot overflow, and what it
+  // loses underflowing is below 2^-1300 of den.
+  if (den >= 0x1p900) {
+    num *= 0x1p-600;
+    den *= 0x1p-600;
+  } else if (den <= 0x1p-300) {
+    num *= 0x1p600;
+    den *= 0x1p600;
+  }
   // t = num/den from one reciprocal: what its two roundings lost, t_lo = (num - t den)/den, is
-  // carried on (skipped where the exact product could over- or underflow; there t is the quotient).
+  // carried on (skipped where num is so small that the exact product could underflow; there t is
+  // the quotient, below 2^-900, and atan(t) = t).
   double t, t_lo = 0.0;
-  if (den < 0x1p900 && num > 0x1p-900) {
+  if (num > 0x1p-900) {
     const double inv_den = 1.0 / den;
     t = num * inv_den;
     const Sum p = two_product(t, den);
