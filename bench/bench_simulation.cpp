@@ -230,6 +230,8 @@ int main(int argc, char** argv) {
   const Row rows[] = {{"IdaPbc::compute", controller_ns(*ida, ring_q, ring_dq), 350},
                       {"PassivityHzd::compute", controller_ns(*pbc, ring_q, ring_dq), 250},
                       {"IoLinearization::compute", controller_ns(*iol, ring_q, ring_dq), 250}};
+  std::printf("\ntargets: absolute, for the Intel Xeon where commit 3986456 took 540, 280, 385 ns and 24 ms\n"
+              "(elsewhere, compare with 3986456 in the same sitting: bench/README.md)\n");
   std::printf("\n%-28s %10s %10s\n", "controller step", "ns/call", "target");
   for (const Row& r : rows)
     std::printf("%-28s %10.0f %10s\n", r.name, r.ns,
