@@ -31,7 +31,7 @@ Status rank_one_solution(const VecN<R>& a, const VecN<R>& b, const VecN<R>& g, V
 // gamma = grad_a - M_au grad_u / M_uu and d0 = curvature - grad_u N_u / M_uu.
 template <int N>
 struct UnactuatedReduction {
-  VecN<N - 1> Mau, Mau_over_Muu;
+  VecN<N - 1> Mau_over_Muu;
   double Muu;
   MatN<N - 1> Mbar;
   VecN<N - 1> Nbar, gamma;
@@ -42,13 +42,13 @@ template <int N>
 UnactuatedReduction<N> unactuated_reduction(const BasicModelTerms<N>& m) noexcept {
   constexpr int na = N - 1, iu = N - 1;
   UnactuatedReduction<N> r;
-  r.Mau = m.M.template block<na, 1>(0, iu);
+  const VecN<N - 1> Mau = m.M.template block<na, 1>(0, iu);
   r.Muu = m.M(iu, iu);
   const double inv_Muu = 1.0 / r.Muu;
   const double grad_u = m.theta_grad[iu];
-  r.Mau_over_Muu = r.Mau * inv_Muu;
+  r.Mau_over_Muu = Mau * inv_Muu;
   // The outer product first, then the scalar: Mbar symmetric bit for bit (ldlt reads one triangle).
-  r.Mbar = m.M.template topLeftCorner<na, na>() - (r.Mau * r.Mau.transpose()) * inv_Muu;
+  r.Mbar = m.M.template topLeftCorner<na, na>() - (Mau * Mau.transpose()) * inv_Muu;
   r.Nbar = m.bias.template head<na>() - r.Mau_over_Muu * m.bias[iu];
   r.gamma = m.theta_grad.template head<na>() - r.Mau_over_Muu * grad_u;
   r.d0 = m.theta_curvature - grad_u * m.bias[iu] * inv_Muu;

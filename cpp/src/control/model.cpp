@@ -199,7 +199,7 @@ Model::ThetaTerms Model::theta_terms_at(const LinkTrig& t, const VecQ& v) const 
   const double xc0 = a0 * t.c[0], xc1 = a1 * t.c[1];  // dx/dphi_k
   const double zs0 = -a0 * t.s[0], zs1 = -a1 * t.s[1];  // dz/dphi_k
   ThetaTerms r;
-  r.theta = theta_at(t);
+  r.theta = math::atan2(x, z);  // theta_at(t), from the hip at hand
   // d theta/dphi_k = (z dx/dphi_k - x dz/dphi_k) / r2 for k = 0, 1, then through A'.
   const double g0 = (z * xc0 - x * zs0) * inv_r2, g1 = (z * xc1 - x * zs1) * inv_r2;
   r.grad << -(g0 + g1), 0.0, g0, 0.0, g0 + g1;
