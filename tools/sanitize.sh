@@ -104,10 +104,12 @@ echo "== sanitize: Python tests (pytest tests/python against the sanitized _core
 t=$SECONDS
 # Left out: test_packaging, which builds examples/cpp against the .venv's own uninstrumented C++
 # package (the C++ part above already builds and runs it sanitized), and test_embedded, whose
-# subject is the ARM firmware (cross tools and QEMU would only run with the sanitizers preloaded).
+# subject is the ARM firmware (cross tools and QEMU would only run with the sanitizers preloaded),
+# and test_interrupts, which runs the installed `bipedpbc` command (the .venv's module, not this one).
 local skip=(
   --ignore=tests/python/test_packaging.py
   --ignore=tests/python/test_embedded.py
+  --ignore=tests/python/test_interrupts.py
 )
 # The tests must import the sanitized module, not the one installed in .venv.
 PYTHONPATH="$stage${PYTHONPATH:+:$PYTHONPATH}" LD_PRELOAD="$preload" ASAN_OPTIONS="$py_asan" python -c '

@@ -50,6 +50,8 @@ inline std::string json_message(const nlohmann::json::exception& e) {
 }
 
 /// parse(text of the file at path); an Error from parse gets the path in front of its message.
+inline constexpr std::size_t kMaxFileBytes = std::size_t{16} << 20;  ///< the largest file the readers take
+
 template <class Parse>
 auto parse_file(const std::string& path, const char* what, Parse&& parse) {
   if (path.find('\0') != std::string::npos) throw Error(std::string(what) + " path contains a NUL byte");
@@ -59,11 +61,18 @@ auto parse_file(const std::string& path, const char* what, Parse&& parse) {
   std::ifstream in(path, std::ios::binary);
   if (!in)
     throw Error(std::string("cannot open ") + what + " '" + printable(path) + "': " + std::strerror(errno));
-  std::stringstream ss;
-  ss << in.rdbuf();
+  // Read at most kMaxFileBytes (+1 to tell a longer input): /dev/zero or a huge file is refused,
+  // not read until memory runs out. Descriptions and gaits are a few kilobytes.
+  std::string text;
+  char chunk[1 << 16];
+  while (text.size() <= kMaxFileBytes && in.read(chunk, sizeof chunk).gcount() > 0)
+    text.append(chunk, static_cast<std::size_t>(in.gcount()));
   if (in.bad()) throw Error(std::string("cannot read ") + what + " '" + printable(path) + "'");
+  if (text.size() > kMaxFileBytes)
+    throw Error(std::string("cannot read ") + what + " '" + printable(path) + "': it is larger than " +
+                std::to_string(kMaxFileBytes >> 20) + " MiB (not a bipedpbc file)");
   try {
-    return parse(ss.str());
+    return parse(text);
   } catch (const Error& e) {
     throw Error("'" + printable(path) + "': " + e.what());
   }

@@ -1,6 +1,7 @@
 #include "bipedpbc/parameters.hpp"
 
 #include "file_io.hpp"
+#include "mass_check.hpp"
 
 #include <cmath>
 #include <sstream>
@@ -94,6 +95,8 @@ void Parameters::validate() const {
 Model::Model(const Parameters& parameters) {
   parameters.validate();
   setup(parameters);
+  for (const VecQ& q : {VecQ::Zero().eval(), VecQ::LinSpaced(-0.7, 0.9).eval()})
+    detail::require_positive_mass_matrix(mass_matrix(q), "the robot of these parameters");
 }
 
 Parameters Parameters::from_json(const std::string& text) {

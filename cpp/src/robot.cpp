@@ -75,15 +75,17 @@ std::vector<LegSegment> read_leg(const json& j, const std::string& where) {
 
 // The rule `l` breaks, as "field value rule", or empty.
 std::string link_problem(const Link& l, const std::string& where) {
-  auto bad = [&](const char* field, double v, const char* rule) {
-    return where + "." + field + " = " + fmt(v) + " is invalid: " + rule;
-  };
-  if (!std::isfinite(l.mass) || l.mass <= 0) return bad("mass", l.mass, "must be a positive number (kg)");
-  if (!std::isfinite(l.length) || l.length <= 0) return bad("length", l.length, "must be a positive number (m)");
-  if (!std::isfinite(l.com) || l.com < 0 || l.com > l.length)
-    return bad("com", l.com, "must lie on the link, in [0, length] (m)");
-  if (!std::isfinite(l.inertia) || l.inertia < 0) return bad("inertia", l.inertia, "must be >= 0 (kg m^2)");
-  return {};
+  const std::string f[4] = {where + ".mass", where + ".length", where + ".com", where + ".inertia"};
+  const char* const fields[4] = {f[0].c_str(), f[1].c_str(), f[2].c_str(), f[3].c_str()};
+  const ParameterProblem p = check_link(l, fields);
+  return p ? std::string(p.field) + " = " + fmt(p.value) + " is invalid: " + p.rule : std::string();
+}
+
+// Names become file keys, plot labels and C identifiers: printable ASCII only.
+void check_name(const std::string& name, const std::string& where) {
+  for (unsigned char ch : name)
+    if (ch < 0x20 || ch >= 0x7f)
+      throw Error(where + " \"" + detail::printable(name) + "\" holds a control or non-ASCII character");
 }
 
 json write_segment(const LegSegment& s) {
@@ -148,6 +150,7 @@ double RobotDescription::total_mass() const noexcept {
 
 void RobotDescription::validate() const {
   if (name.empty()) throw Error("robot name must not be empty");
+  check_name(name, "robot name");
   if (std::string p = link_problem(torso, "torso"); !p.empty()) throw Error(p);
   const int k = leg_links();
   if (k < 1 || k > kMaxLegLinks)
@@ -163,10 +166,12 @@ void RobotDescription::validate() const {
     for (const auto* s : {&st, &sw}) {
       const std::string at = std::string(s == &st ? "legs.stance[" : "legs.swing[") + std::to_string(e) + "]";
       if (std::string p = link_problem(s->link, at); !p.empty()) throw Error(p);
-      if (!std::isfinite(s->torque_limit) || s->torque_limit <= 0)
-        throw Error(at + ".torque_limit = " + fmt(s->torque_limit) + " is invalid: must be a positive number (N m)");
+      if (!std::isfinite(s->torque_limit) || s->torque_limit <= 0 || s->torque_limit > 1e6)
+        throw Error(at + ".torque_limit = " + fmt(s->torque_limit) +
+                    " is invalid: must be a positive number (N m), at most 1e6");
       for (const std::string* n : {&s->name, &s->joint}) {
         if (n->empty()) throw Error(at + ": names must not be empty");
+        check_name(*n, at + ": the name");
         if (!names.insert(*n).second)
           throw Error(at + ": the name \"" + detail::printable(*n) +
                       "\" is used twice (or is reserved: torso, hip, torso_top, stance_foot, swing_foot)");
@@ -184,7 +189,8 @@ void RobotDescription::validate() const {
     differs("inertia", st.link.inertia, sw.link.inertia);
     differs("torque_limit", st.torque_limit, sw.torque_limit);
   }
-  if (!std::isfinite(gravity) || gravity < 0) throw Error("gravity = " + fmt(gravity) + " is invalid: must be >= 0 (m/s^2)");
+  if (!std::isfinite(gravity) || gravity < 0 || gravity > kMaxGravity)
+    throw Error("gravity = " + fmt(gravity) + " is invalid: must be >= 0 (m/s^2), at most 100");
   if (!std::isfinite(friction) || friction <= 0)
     throw Error("friction = " + fmt(friction) + " is invalid: must be a positive number");
   if (!std::isfinite(rotor_inertia) || rotor_inertia < 0)
@@ -232,7 +238,7 @@ RobotDescription RobotDescription::from_json(const std::string& text_) {
       const std::string n = text(a, "actuated[]");
       if (std::find(joints.begin(), joints.end(), n) == joints.end())
         throw Error("actuated names \"" + detail::printable(n) + "\", which is not a joint of the legs");
-      listed.insert(n);
+      if (!listed.insert(n).second) throw Error("actuated lists \"" + detail::printable(n) + "\" twice");
     }
     for (const std::string& n : joints)
       if (!listed.count(n))

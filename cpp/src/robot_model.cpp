@@ -14,6 +14,7 @@
 #include "bipedpbc/errors.hpp"
 #include "bipedpbc/factorizations.hpp"
 #include "bipedpbc/math.hpp"
+#include "mass_check.hpp"
 
 namespace bipedpbc {
 
@@ -81,6 +82,8 @@ RobotModel<N>::RobotModel(const RobotDescription& description) : desc_(descripti
     points_.row(k + e) = hip.transpose();
     for (int r = 1; r < e; ++r) points_(k + e, k + r) = -length(k + r);
   }
+  for (const Vec& q : {Vec::Zero().eval(), Vec::LinSpaced(-0.7, 0.9).eval()})
+    detail::require_positive_mass_matrix(mass_matrix(q), "robot '" + desc_.name + "'");
 }
 
 template <int N>

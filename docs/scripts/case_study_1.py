@@ -57,7 +57,7 @@ The Lyapunov value is H_d for IDA-PBC, V for [6] and \\|y\\|² for IO-linearizat
 with R1 = R2 = 200 I the bound is an equality, dH_d/dt = −400 H_d. Measured with continuous control:
 {rep['controllers']['ida-pbc']['continuous']['decay_rate_first_step']:.3f}/s (least-squares fit of ln H_d over the first swing phase, above the noise floor).
 With the 1 ms hold: {rep['controllers']['ida-pbc']['hold_1ms']['decay_rate_first_step']:.1f}/s, and H_d then settles on the floor
-set by the hold (about 1e-5 at the impacts) instead of falling further, as the design notes anticipate.
+set by the hold (about 1e-5 at the impacts) instead of falling further: a torque held for 1 ms lags the state it was computed for, and that lag sustains an error of the hold's order.
 
 **H_d at the impacts.** With continuous control the transverse error is gone within the first step
 (e^(−400·0.5) ≈ 1e-87), so from the first impact on H_d sits at the integration noise (at most

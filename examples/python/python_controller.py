@@ -26,7 +26,8 @@ class NumpyPd(bp.Controller):
         hd, dhd, _ = self.gait.desired(theta)
         y = q[:4] - hd
         dy = dq[:4] - dhd * dtheta
-        return -self.kp @ y - self.kd @ dy
+        u: np.ndarray = -self.kp @ y - self.kd @ dy  # named: mypy --strict reads the product as Any
+        return u
 
 
 def main() -> None:

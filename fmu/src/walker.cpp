@@ -300,6 +300,10 @@ void Walker::build() {
   opt.sensing.velocity = static_cast<VelocitySource>(integer_[kVelocity]);
   opt.sensing.velocity_cutoff = real_[kVelocityCutoff];
   if (real_[kMu] < 0) throw Error("mu must be >= 0 (0: friction not enforced), got " + num(real_[kMu]));
+  // As the command line's --velocity-scale: the start moves forward, at a positive fraction of the orbit's speed.
+  if (!(real_[kVelocityScale] > 0))
+    throw Error("velocity_scale must be positive (the start's velocity is velocity_scale times the orbit's), got " +
+                num(real_[kVelocityScale]));
   run->sim = std::make_unique<Simulator>(run->plant, *run->controller, opt);
   check_resolution(start_time_, start_time_, sample_grid(opt));
   VecU q_offset;

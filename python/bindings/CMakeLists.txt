@@ -4,6 +4,8 @@ find_package(pybind11 CONFIG REQUIRED)
 pybind11_add_module(_core MODULE module.cpp convert.cpp model.cpp gait.cpp control.cpp robot.cpp)
 target_link_libraries(_core PRIVATE bipedpbc::bipedpbc)
 install(TARGETS _core LIBRARY DESTINATION bipedpbc COMPONENT python)
+# The command's entry point, beside the package (not in it: it guards the package's import).
+install(FILES ${PROJECT_SOURCE_DIR}/python/bipedpbc_command.py DESTINATION . COMPONENT python)
 
 # ---- the typing stub bipedpbc/_core.pyi, generated from the module just built -------------
 # pybind11-stubgen imports bipedpbc._core from a staging folder that holds only the fresh module

@@ -146,6 +146,7 @@ auto getter(R (Simulator::*f)() const noexcept) {
 /// advance_to in pieces of 50 control periods (stopping at a control instant changes nothing,
 /// tests/cpp/test_simulator.cpp), with the GIL released for each and Ctrl-C checked between.
 Outcome advance(GuardedSimulator& s, double t) {
+  if (std::isnan(t)) throw py::value_error("advance_to: t must be a number (or inf: to the end), got nan");
   const Busy busy(s);
   const SimulationOptions& o = s.options();
   const double piece = 50 * (o.control_period > 0 ? o.control_period : o.output_period);

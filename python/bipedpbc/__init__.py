@@ -68,6 +68,18 @@ def _default_gait(robot: str | None = None) -> Gait | RobotGait:
         return Gait.load(path) if name == DEFAULT_GAIT_FILE else RobotGait.load(path)
 
 
+def _shipped_gait_of(robot: RobotDescription) -> Gait | RobotGait:
+    """The shipped gait of a robot description that is not five-link, found by its name; an
+    Error naming the mismatch when no shipped robot of that name has its links."""
+    if robot.name not in robots():
+        raise Error(f"robot {robot.name!r} has no shipped gait: give one with --gait (design-gait --robot writes one)")
+    shipped = RobotDescription.load(robots()[robot.name])
+    if shipped.dof != robot.dof:
+        raise Error(f"robot {robot.name!r} has {robot.dof} links, but the shipped {robot.name} has {shipped.dof}: "
+                    "its shipped gait does not fit; give a gait with --gait (design-gait --robot writes one)")
+    return _default_gait(robot.name)
+
+
 from . import _repr  # noqa: E402
 
 _repr.install()

@@ -10,7 +10,7 @@ import numpy as np
 from . import __version__
 from ._core import (CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, DEFAULT_RATE, MAX_DELAY_SAMPLES, MAX_STEPS, Error,
                     Model, Parameters, RobotDescription, RobotModel, SimulationOptions)
-from .files import json_text
+from .files import json_text, run_folder
 from .simulation import CONTROLLERS, REGISTRY, SIMULATORS, Interrupted, gait_file_dof
 
 _DEFAULTS = SimulationOptions()  # the library's simulation defaults, shown in --help
@@ -62,6 +62,19 @@ def _other_robot(args) -> RobotDescription | None:
     return d if d is not None and d.dof != 5 else None
 
 
+def _check_robot_fits_gait(args) -> None:
+    """--robot and --gait together: the robot must have the links of the gait's robot (the plant
+    may differ from the gait's robot in its masses and inertias, which is model error)."""
+    robot = _robot_description(args, any_size=True)
+    if robot is None or not getattr(args, "gait", None):
+        return
+    links = gait_file_dof(args.gait) or 5  # 0: RABBIT's form of a gait file, five links
+    if robot.dof != links:
+        raise Error(f"--robot {args.robot} ({robot.name}, {robot.dof} links) does not fit --gait {args.gait} "
+                    f"(a gait of a {links}-link robot): give the gait's robot, or design a gait for this one "
+                    "(design-gait --robot)")
+
+
 def _robot_parameters(args) -> Parameters | None:
     """The robot of --robot or of --parameters; None: neither."""
     d = _robot_description(args)
@@ -111,6 +124,7 @@ def cmd_reproduce(args) -> int:
     from . import Gait
     from .reproduce import reproduce, reproduce_robot
 
+    _check_robot_fits_gait(args)
     other = _other_robot(args)
     if other is not None:
         from . import RobotGait
@@ -157,6 +171,7 @@ def cmd_design_gait(args) -> int:
 
 
 def cmd_simulate(args) -> int:
+    _check_robot_fits_gait(args)
     other = _other_robot(args)
     if other is not None or (args.gait and gait_file_dof(args.gait)):
         return _simulate_other_robot(args, other)
@@ -184,9 +199,10 @@ def cmd_simulate(args) -> int:
     result = simulate(controller, *x0, plant=plant, steps=args.steps, control_period=args.control_period,
                       unilateral_contact=not args.no_contact_check, simulator=args.simulator,
                       record_every=args.record_every, **hardware_conditions(args))
-    out = result.save(args.out)
-    if not args.no_figures:
-        case_study_figures(result, controller, plant, out)
+    with run_folder(args.out, result.settings, command="simulate"):  # the manifest lists the figures too
+        out = result.save(args.out)
+        if not args.no_figures:
+            case_study_figures(result, controller, plant, out)
     return _report_run(args, result, out)
 
 
@@ -225,11 +241,14 @@ def _simulate_other_robot(args, robot: RobotDescription | None) -> int:
 
     if args.gait:
         gait = RobotGait.load(args.gait)
-    elif robot is not None and robot.name in _shipped_robots():
-        gait = Gait.default(robot.name)
     else:
-        raise Error(f"robot {robot.name!r} has no shipped gait: give one with --gait (design-gait --robot writes one)")
+        from . import _shipped_gait_of
+        gait = _shipped_gait_of(robot)
     plant = RobotModel(robot if robot is not None else gait.robot)
+    try:
+        gait.check_against(plant)
+    except Error as e:
+        raise Error(f"--robot {args.robot} does not fit the gait: {e}") from None
     refused = [flag for flag, used in (("--uncertainty", args.uncertainty > 0), ("--parameters", bool(args.parameters)),
                                        ("--simulator mujoco", args.simulator != "rigid"))
                if used]
@@ -249,15 +268,11 @@ def _simulate_other_robot(args, robot: RobotDescription | None) -> int:
     result = simulate(controller, *x0, plant=plant, steps=args.steps, control_period=args.control_period,
                       unilateral_contact=not args.no_contact_check, record_every=args.record_every,
                       **hardware_conditions(args))
-    out = result.save(args.out)
-    if not args.no_figures:
-        robot_walk_figure(result, gait, out / "walk.png")
+    with run_folder(args.out, result.settings, command="simulate"):
+        out = result.save(args.out)
+        if not args.no_figures:
+            robot_walk_figure(result, gait, out / "walk.png")
     return _report_run(args, result, out)
-
-
-def _shipped_robots() -> dict:
-    from . import robots
-    return robots()
 
 
 def hardware_conditions(args) -> dict:

@@ -71,4 +71,4 @@ def contact_study(out: Path, gait: Gait, client, quick: bool = False, say: Calla
     walks, softness = rows[:len(cases)], rows[len(cases):]
     figure = rigid_vs_soft_figure(walks, gait, out / "rigid_vs_soft.png")
     return {"available": True, "steps": steps, "walks": walks, "softness": softness,
-            "default_time_constant": MujocoContact().solref[0], "figure": str(figure)}
+            "default_time_constant": MujocoContact().solref[0], "figure": figure}

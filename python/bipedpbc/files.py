@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import threading
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable, Dict, Iterable, Iterator, Optional, Union
@@ -36,6 +37,7 @@ def atomic_path(path: PathLike) -> Iterator[Path]:
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+    _recorded(path)
 
 
 def write_text(path: PathLike, text: str) -> Path:
@@ -71,14 +73,72 @@ def json_text(value, indent: int = 2) -> str:
     return json.dumps(strict(value), indent=indent, allow_nan=False) + "\n"
 
 
-def write_manifest(out_dir: PathLike, files: Iterable[PathLike], settings: Optional[Dict] = None,
-                   command: str = "") -> Path:
-    """out_dir/manifest.json, written last: the files of the run (relative to out_dir), the
-    version and the settings that made them."""
+class RunFolder:
+    """What run_folder() yields: the settings the manifest will carry (a run may add to them) and
+    the files written so far."""
+
+    def __init__(self, out: Path, settings: Optional[Dict], command: str):
+        self.out, self.settings, self.command = out, dict(settings or {}), command
+        self.written: set = set()
+
+
+# Set by the `bipedpbc` command's Ctrl-C handler (bipedpbc_command.py): a library on the way may
+# swallow the KeyboardInterrupt (Dask's start-up can), so a run checks this before it writes its
+# manifest, and reproduce before each stage.
+INTERRUPTED = threading.Event()
+
+
+def stop_if_interrupted() -> None:
+    if INTERRUPTED.is_set():
+        raise KeyboardInterrupt
+
+
+_RUNS: list = []  # the run folders being written, innermost last (any thread's writes)
+_RUNS_LOCK = threading.Lock()
+
+
+def _recorded(path: Path) -> None:
+    resolved = path.resolve()
+    with _RUNS_LOCK:
+        for run in _RUNS:
+            if resolved.is_relative_to(run.root):
+                run.written.add(resolved)
+
+
+@contextmanager
+def run_folder(out_dir: PathLike, settings: Optional[Dict] = None, command: str = "") -> Iterator[RunFolder]:
+    """A run's output folder, with one rule for every command: manifest.json goes at once (the
+    folder is incomplete while the run writes), and is written again only when the block ends
+    normally, last, listing exactly the files written in the block (through this module) under
+    the folder, with the version and settings. A block for a folder whose run is already open
+    (simulate's files inside its command's run) adds to that run's manifest, not one of its own."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    root = out.resolve()
+    with _RUNS_LOCK:
+        outer = next((r for r in _RUNS if r.root == root), None)
+    if outer is not None:
+        yield outer
+        return
+    (out / "manifest.json").unlink(missing_ok=True)
+    run = RunFolder(out, settings, command)
+    run.root = root
+    with _RUNS_LOCK:
+        _RUNS.append(run)
+    try:
+        yield run
+    finally:
+        with _RUNS_LOCK:
+            _RUNS.remove(run)
+    stop_if_interrupted()
+    _write_manifest(out, run.written, run.settings, run.command)
+
+
+def _write_manifest(out: Path, files: Iterable[Path], settings: Dict, command: str) -> Path:
     from . import __version__
 
-    out = Path(out_dir)
-    listed = sorted(Path(f).resolve().relative_to(out.resolve()).as_posix() for f in files)
+    root = out.resolve()
+    listed = sorted({Path(f).resolve().relative_to(root).as_posix() for f in files} - {"manifest.json"})
     return write_text(out / "manifest.json", json.dumps(
-        {"bipedpbc": __version__, "command": command, "complete": True, "files": listed, "settings": settings or {}},
+        {"bipedpbc": __version__, "command": command, "complete": True, "files": listed, "settings": settings},
         indent=2, allow_nan=False) + "\n")

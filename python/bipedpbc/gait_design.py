@@ -83,6 +83,9 @@ class _Robot:
             p = model.parameters
             self.name, self.dof, mass, gravity, leg_links = "RABBIT", 5, p.total_mass, p.gravity, 2
         self.joints = self.dof - 1
+        if not gravity > 0:  # a gait is a fall under gravity; the constraints are scaled by its weight
+            raise GaitDesignError(f"robot {self.name!r} has gravity = {gravity:g}: a walking gait needs gravity > 0 "
+                                  "(the stance force and the energy of the step come from it)")
         self.mg = mass * gravity
         # Joints below the hips (knees, ankles) bend the physical way: q >= min_knee. Rows of q.
         self.bend_rows = list(range(2, self.joints))

@@ -103,7 +103,7 @@ def hardware_study(out: Path, gait: Gait, client, quick: bool = False,
                              for r in cs2_rows],
             "starts": start_rows, "q_offset": list(offset), "draws": draws, "fractions": list(fractions),
             "rates": {k: {f"{c}|{f}": v for (c, _, f), v in r.items()} for k, r in rates.items()},
-            "files": {k: str(p) for k, p in files.items()}}
+            "files": files}
 
 
 def _brief(r: dict) -> dict:

@@ -12,6 +12,7 @@ the controller is sampled again, as in the rigid simulator. Needs `pip install b
 """
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import asdict, dataclass
 from typing import Dict, List, Optional, Tuple
@@ -29,7 +30,32 @@ def require_mujoco():
         import mujoco
     except ImportError as e:  # pragma: no cover - depends on the environment
         raise ImportError("the MuJoCo plant needs the mujoco package: pip install 'bipedpbc[mujoco]'") from e
+    _catch_warnings(mujoco)
     return mujoco
+
+
+# MuJoCo reports trouble (a NaN or huge value in the state or the controls, an unstable step) by
+# a warning it writes to MUJOCO_LOG.TXT in the working directory, and resets the state it could not
+# use. The plant catches the warnings instead (each thread's run its own) and ends the run there.
+_RUN = threading.local()
+_CATCH = threading.Lock()
+
+
+def _catch_warnings(mujoco) -> None:
+    with _CATCH:
+        if mujoco.get_mju_user_warning() is None:  # a handler of the user's own stays theirs
+            mujoco.set_mju_user_warning(_on_warning)
+
+
+def _on_warning(message: str) -> None:
+    warnings = getattr(_RUN, "warnings", None)
+    if warnings is not None:
+        warnings.append(message.strip())
+
+
+# The largest control MuJoCo applies (mjMAXVAL): beyond it mj_step zeroes every control and warns.
+MAX_TORQUE = 1e10
+TIMESTEP_RANGE = (1e-5, 1e-2)  # s: MujocoContact.timestep; finer runs for minutes a step
 
 
 @dataclass(frozen=True)
@@ -44,17 +70,28 @@ class MujocoContact:
     foot_radius: float = 0.01                # m, the sphere of the point foot
     touchdown_force: float = 1.0             # N, normal force on the swing foot that counts as touchdown
 
+    def __post_init__(self) -> None:
+        self.validate()
+
     def validate(self) -> None:
-        if not (np.isfinite(self.timestep) and self.timestep > 0):
-            raise ValueError(f"mujoco timestep must be positive, got {self.timestep}")
-        if len(self.solref) != 2 or not all(np.isfinite(self.solref)):
-            raise ValueError(f"mujoco solref must be two numbers, got {self.solref}")
-        if len(self.solimp) != 5 or not all(np.isfinite(self.solimp)):
-            raise ValueError(f"mujoco solimp must be five numbers, got {self.solimp}")
+        lo, hi = TIMESTEP_RANGE
+        if isinstance(self.timestep, bool) or not isinstance(self.timestep, (int, float, np.number)) \
+                or not lo <= self.timestep <= hi:
+            raise ValueError(f"mujoco timestep must be a number from {lo:g} to {hi:g} s, got {self.timestep!r}")
+        for name, value, n in (("solref", self.solref, 2), ("solimp", self.solimp, 5)):
+            try:
+                ok = len(value) == n and bool(np.all(np.isfinite(np.asarray(value, dtype=float))))
+            except (TypeError, ValueError):
+                ok = False
+            if not ok:
+                raise ValueError(f"mujoco {name} must be {n} finite numbers, got {value!r}")
         if self.cone not in ("elliptic", "pyramidal"):
             raise ValueError(f"mujoco cone must be 'elliptic' or 'pyramidal', got {self.cone!r}")
-        if not (self.friction > 0 and self.foot_radius > 0 and self.touchdown_force > 0):
-            raise ValueError("mujoco friction, foot_radius and touchdown_force must be positive")
+        for name in ("friction", "foot_radius", "touchdown_force"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) \
+                    or not (np.isfinite(value) and value > 0):
+                raise ValueError(f"mujoco {name} must be a positive number, got {value!r}")
 
 
 def mjcf(parameters: Parameters, contact: MujocoContact = MujocoContact()) -> str:
@@ -304,16 +341,27 @@ def simulate_mujoco(controller: Controller, q0, dq0, plant: Model, *, steps: int
         rec["hip_x"].append(d.qpos[w.qpos_of["x"]])
 
     lag = actuator is not None and acting.time_constant > 0
-    mujoco.mj_forward(m, d)
-    control("start")
-    sample()
     next_k = 1
+    _RUN.warnings = warnings = []
     try:
+        mujoco.mj_forward(m, d)
+        control("start")  # a Python law's first torque(): Ctrl-C in it is an interrupt like any other
+        sample()
         while status == "running":
             if lag:
                 u = actuator.torque(d.time)
+            if not np.all(np.abs(u) <= MAX_TORQUE):  # NaN too: MuJoCo would zero every motor
+                k = int(np.argmax(~(np.abs(u) <= MAX_TORQUE)))
+                status, reason = "solver_failure", (f"the law asked u{k + 1} = {u[k]:.3g} N m, which MuJoCo cannot "
+                                                    f"apply (|u| <= {MAX_TORQUE:g}), at t = {d.time:.4f} s in step "
+                                                    f"{len(step_records)}")
+                break
             w.set_torque(u, stance)
             mujoco.mj_step(m, d)  # its contact forces are those at the start of the step
+            if warnings:
+                status, reason = "solver_failure", (f"MuJoCo: {warnings[0]} (t = {d.time:.4f} s, step "
+                                                    f"{len(step_records)})")
+                break
             swing_force, stance_force = w.foot_force(1 - stance), w.foot_force(stance)
             if stance_force[1] > 0:
                 stats["peak_friction_ratio"] = max(stats["peak_friction_ratio"], abs(stance_force[0]) / stance_force[1])
@@ -360,6 +408,8 @@ def simulate_mujoco(controller: Controller, q0, dq0, plant: Model, *, steps: int
         whole = min(len(v) for v in rec.values())  # a sample cut in half is dropped
         for v in rec.values():
             del v[whole:]
+    finally:
+        _RUN.warnings = None
     wall = time.perf_counter() - started
     arr = lambda key, n: np.array(rec[key], float).reshape(-1, n) if n else np.array(rec[key], float)  # noqa: E731
     return dict(status=status, reason=reason, t=arr("t", 0), q=arr("q", 5), dq=arr("dq", 5), u=arr("u", 4),

@@ -287,7 +287,7 @@ def render(s: dict, spec, files: dict, out: Path) -> str:
     rates = {tuple(k.split("|")): v for k, v in s["sweep"]["rates"].items()}
     rate = lambda c, f: next((v for (cc, g, ff), v in rates.items() if cc == c and abs(float(ff) - f) < 1e-9), None)  # noqa: E731
     cs2, cs2n = s["case_study_2"], s["case_study_2_without_contact_check"]
-    rel = lambda p: Path(p).relative_to(out).as_posix()  # noqa: E731
+    rel = lambda p: Path(p).as_posix()  # noqa: E731  (reproduce gives every path relative to out)
     fr_list = [f for f in spec.fractions]
     sweep_rows = "\n".join(
         f"| {100 * f:.0f} % | " + " | ".join(f"{100 * rate(c, f):.0f} %" if rate(c, f) is not None else "–"
@@ -329,7 +329,7 @@ def render(s: dict, spec, files: dict, out: Path) -> str:
     for name in ("fig2_limit_cycles", "fig3_period_length", "fig4_lyapunov", "fig5_q_tilde", "fig6_p_tilde"):
         figs.append(f"![{name}](case_study_1/cs1_ida-pbc_{name}.png)")
     for k, v in cs2["figures"].items():
-        figs.append(f"![{k}](case_study_2/{v})")
+        figs.append(f"![{k}]({v})")
     other_plant = isinstance(s.get("plant"), dict)  # reproduce --parameters
     plant_line = ("\n\n**The plant is the robot of a parameter file** (`--parameters`, its values in `summary.json`), "
                   "not the gait's: every run below has that model error besides its own." if other_plant else "")

@@ -5,6 +5,7 @@ case-study start come from the library's setup layer (bipedpbc/setup.hpp), the s
 from its SimulationOptions: nothing here restates them."""
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -13,7 +14,7 @@ from typing import Any, Dict, List, Optional, Union, overload
 import numpy as np
 
 from . import _core
-from .files import json_text, write_manifest, write_text, write_with
+from .files import json_text, run_folder, write_text, write_with
 from ._core import (CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, DEFAULT_RATE, PBC_OMEGA, Controller, Error, Gait,
                     Model, RobotGait, RobotLaw, RobotModel, RobotSimulator, SimulationOptions, Simulator,
                     controller_gains, gait_file_dof, off_orbit_state, orbit_state, pbc_gains)
@@ -22,6 +23,7 @@ from ._core import (CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, DEFAULT_RATE
 REGISTRY: List[dict] = _core.controller_registry()
 CONTROLLERS = tuple(spec["name"] for spec in REGISTRY)
 SIMULATORS = ("rigid", "mujoco")
+VELOCITIES = ("exact", "difference", "filtered")  # SensingOptions.velocity (hardware.hpp)
 # Per step in summary.json; the MuJoCo plant adds the soft contact's peak stance force (N), the
 # stance foot's slip (m) and the time both feet were off the ground (s).
 STEP_KEYS = ("index", "period", "length", "lyapunov_at_impact", "lyapunov_before_impact", "t_impact", "impulse",
@@ -125,15 +127,13 @@ class SimulationResult:
 
     def save(self, out_dir) -> Path:
         """Writes out_dir/summary.json and out_dir/trajectory.npz, each whole or not at all, then
-        out_dir/manifest.json (files.py)."""
+        out_dir/manifest.json (files.run_folder; inside a run of that folder, its manifest)."""
         out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "manifest.json").unlink(missing_ok=True)  # the directory is incomplete until it is rewritten
-        files = [write_text(out / "summary.json", json_text(self.summary())),
-                 write_with(out / "trajectory.npz", lambda tmp: np.savez(
-                     tmp, t=self.t, q=self.q, dq=self.dq, u=self.u, step=self.step, lyapunov=self.lyapunov,
-                     hip_x=self.hip_x))]
-        write_manifest(out, files, self.settings, command="simulate")
+        with run_folder(out, self.settings, command="simulate"):
+            write_text(out / "summary.json", json_text(self.summary()))
+            write_with(out / "trajectory.npz", lambda tmp: np.savez(
+                tmp, t=self.t, q=self.q, dq=self.dq, u=self.u, step=self.step, lyapunov=self.lyapunov,
+                hip_x=self.hip_x))
         return out
 
 
@@ -189,10 +189,32 @@ def simulate(controller: Union[Controller, RobotController], q0=None, dq0=None, 
         raise ValueError(f"simulator must be one of {', '.join(SIMULATORS)}, got {simulator!r}")
     if not isinstance(controller, (Controller, RobotController)):
         raise TypeError(f"simulate: controller must be a bp.Controller or RobotController, got {type(controller).__name__}")
-    for name, value in (("steps", steps), ("delay_samples", delay_samples), ("noise_seed", noise_seed),
-                        ("record_every", record_every)):
+    for name, value, lo, hi in (("steps", steps, 1, _core.MAX_STEPS),
+                                ("delay_samples", delay_samples, 0, _core.MAX_DELAY_SAMPLES),
+                                ("noise_seed", noise_seed, 0, 2**64 - 1), ("record_every", record_every, 1, 2**31 - 1)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
             raise TypeError(f"simulate: {name} must be an integer, got {value!r}")
+        if not lo <= value <= hi:
+            raise Error(f"simulate: {name} must be {lo} to {hi}, got {value}")
+    for name, value in (("enforce_friction", enforce_friction), ("unilateral_contact", unilateral_contact),
+                        ("record", record), ("restart_at_samples", restart_at_samples)):
+        if not isinstance(value, (bool, np.bool_)):
+            raise TypeError(f"simulate: {name} must be True or False, got {value!r}")
+    if mu is not None and (isinstance(mu, bool) or not isinstance(mu, (int, float, np.number))
+                           or not np.isfinite(mu) or mu <= 0):
+        raise ValueError(f"simulate: mu must be a positive number (or None: not enforced), got {mu!r}")
+    if not isinstance(velocity, str) or velocity not in VELOCITIES:
+        raise ValueError(f"simulate: velocity must be one of {', '.join(VELOCITIES)}, got {velocity!r}")
+    if contact is not None:
+        from .mujoco_plant import MujocoContact
+        if not isinstance(contact, MujocoContact):
+            raise TypeError(f"simulate: contact must be a bipedpbc.mujoco_plant.MujocoContact, got {contact!r}")
+        if simulator != "mujoco":
+            raise ValueError("simulate: contact= sets the MuJoCo plant's contact: it needs simulator='mujoco'")
+        contact.validate()
+    if plant is not None and not isinstance(plant, (Model, RobotModel)):
+        raise TypeError(f"simulate: plant must be a bp.Model (or the RobotModel of the controller's robot), "
+                        f"got {plant!r}")
     for name, value in (("control_period", control_period), ("rtol", rtol), ("atol", atol), ("friction", friction),
                         ("torque_limit", torque_limit), ("rate_limit", rate_limit),
                         ("motor_time_constant", motor_time_constant), ("encoder_resolution", encoder_resolution),
@@ -249,25 +271,30 @@ def simulate(controller: Union[Controller, RobotController], q0=None, dq0=None, 
         settings["contact"] = run.pop("contact")
         return _finished(SimulationResult(controller=controller.name, settings=settings, **run))
     sim = Simulator(plant, controller, opt)
-    sim.reset(q0, dq0)
     files = _TrajectoryFiles(stream) if stream is not None else None
     started = time.perf_counter()
     try:
+        try:
+            sim.reset(q0, dq0)  # a Python law's first torque() runs here: Ctrl-C in it is an interrupt too
+            if files is None:
+                sim.run()
+            else:
+                while sim.outcome.name == "running":
+                    sim.advance_to(sim.time + 1.0)
+                    files.append(sim.take_trajectory())
+            status, reason = sim.outcome.name, sim.reason
+        except KeyboardInterrupt:  # the Simulator stopped between two samples; its state is whole
+            status, reason = "interrupted", f"interrupted (Ctrl-C) at t = {sim.time:.4f} s in step {sim.steps_completed}"
+        wall = time.perf_counter() - started
         if files is None:
-            sim.run()
+            tr = sim.take_trajectory()
         else:
-            while sim.outcome.name == "running":
-                sim.advance_to(sim.time + 1.0)
-                files.append(sim.take_trajectory())
-        status, reason = sim.outcome.name, sim.reason
-    except KeyboardInterrupt:  # the Simulator stopped between two samples; its state is whole
-        status, reason = "interrupted", f"interrupted (Ctrl-C) at t = {sim.time:.4f} s in step {sim.steps_completed}"
-    wall = time.perf_counter() - started
-    if files is None:
-        tr = sim.take_trajectory()
-    else:
-        files.append(sim.take_trajectory())
-        tr = files.close()
+            files.append(sim.take_trajectory())
+            tr = files.close()
+    except BaseException:  # the law raised, the disk is full, a second Ctrl-C: no half-written stream
+        if files is not None:
+            files.discard()
+        raise
     records = [{
         "index": s.index, "t_start": s.t_start, "t_impact": s.t_impact, "period": s.period, "length": s.length,
         "lyapunov_at_impact": s.lyapunov_after, "lyapunov_before_impact": s.lyapunov_before,
@@ -342,14 +369,29 @@ def _default_start(plant: Model, gait: Gait) -> tuple:
 
 class _TrajectoryFiles:
     """A run's samples appended to DIR/<key>.npy as they come: raw rows first (DIR/.<key>.part),
-    each turned into a .npy file (header, then the rows) at close(), which returns them
-    memory-mapped."""
+    each turned into a .npy file (header, then the rows) under a temporary name at close(), and
+    all of them renamed into place only when every one is written, so DIR holds the whole set or
+    none of it (a full disk, an exception in the law, Ctrl-C); discard() removes what a run that
+    did not finish left. close() returns the arrays memory-mapped."""
     KEYS = ("t", "q", "dq", "u", "step", "lyapunov", "hip_x")
 
     def __init__(self, out_dir):
+        if isinstance(out_dir, bytes) or not isinstance(out_dir, (str, os.PathLike)) or not os.fspath(out_dir):
+            raise ValueError(f"simulate: stream must name a folder (a non-empty path), got {out_dir!r}")
         self.dir = Path(out_dir)
+        if self.dir.exists() and not self.dir.is_dir():
+            raise ValueError(f"simulate: stream={str(out_dir)!r} exists and is not a folder")
         self.dir.mkdir(parents=True, exist_ok=True)
-        self.parts = {k: open(self.dir / f".{k}.part", "wb") for k in self.KEYS}
+        tag = f"{os.getpid()}.{id(self)}"
+        self.part_paths = {k: self.dir / f".{k}.part{tag}" for k in self.KEYS}
+        self.temp_paths = {k: self.dir / f".{k}.npy.tmp{tag}" for k in self.KEYS}
+        self.parts = {}
+        try:
+            for k in self.KEYS:
+                self.parts[k] = open(self.part_paths[k], "wb")
+        except BaseException:
+            self.discard()
+            raise
         self.rows = 0
         self.layout: Dict[str, tuple] = {}
 
@@ -361,19 +403,32 @@ class _TrajectoryFiles:
         self.rows += len(chunk["t"])
 
     def close(self) -> dict:
-        out = {}
-        for k in self.KEYS:
-            self.parts[k].close()
-            dtype, tail = self.layout[k]  # append() ran at least once: simulate() appends the last piece
-            part, path = self.dir / f".{k}.part", self.dir / f"{k}.npy"
-            with open(path, "wb") as f, open(part, "rb") as raw:
-                np.lib.format.write_array_header_1_0(f, {"descr": np.lib.format.dtype_to_descr(np.dtype(dtype)),
-                                                          "fortran_order": False, "shape": (self.rows, *tail)})
-                while block := raw.read(1 << 20):
-                    f.write(block)
-            part.unlink()
-            out[k] = np.load(path, mmap_mode="r") if self.rows else np.load(path)  # no map of 0 bytes
-        return out
+        try:
+            for k in self.KEYS:
+                self.parts[k].close()
+                dtype, tail = self.layout[k]  # append() ran at least once: simulate() appends the last piece
+                with open(self.temp_paths[k], "wb") as f, open(self.part_paths[k], "rb") as raw:
+                    np.lib.format.write_array_header_1_0(f, {"descr": np.lib.format.dtype_to_descr(np.dtype(dtype)),
+                                                              "fortran_order": False, "shape": (self.rows, *tail)})
+                    while block := raw.read(1 << 20):
+                        f.write(block)
+                    f.flush()
+                    os.fsync(f.fileno())
+                self.part_paths[k].unlink()
+            for k in self.KEYS:
+                os.replace(self.temp_paths[k], self.dir / f"{k}.npy")
+        except BaseException:
+            self.discard()
+            raise
+        return {k: np.load(self.dir / f"{k}.npy", mmap_mode="r") if self.rows else np.load(self.dir / f"{k}.npy")
+                for k in self.KEYS}  # no map of 0 bytes
+
+    def discard(self) -> None:
+        """Closes and removes every file of this run that is not yet in place."""
+        for f in self.parts.values():
+            f.close()
+        for path in (*self.part_paths.values(), *self.temp_paths.values()):
+            path.unlink(missing_ok=True)
 
 
 def _finished(result: SimulationResult) -> SimulationResult:

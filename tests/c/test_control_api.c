@@ -74,6 +74,49 @@ int main(void) {
   CHECK(bipedpbc_controller_compute(&law, q, dq, &out) == BIPEDPBC_NOT_INITIALIZED);
   CHECK(strcmp(bipedpbc_status_string(BIPEDPBC_NOT_POSITIVE_DEFINITE), "matrix not positive definite") == 0);
 
+  /* Storage that is not 16-byte aligned (a packed struct, a byte offset): refused, never a crash. */
+  static BIPEDPBC_ALIGNED(16) unsigned char pool[sizeof(bipedpbc_controller) + 16];
+  const int offsets[4] = {1, 4, 8, 12};
+  for (int k = 0; k < 4; ++k) {
+    for (int j = 0; j < 4; ++j) {
+      bipedpbc_controller* odd = (bipedpbc_controller*)(void*)(pool + offsets[j]);
+      CHECK(bipedpbc_controller_init(odd, (bipedpbc_law)k, &rabbit_parameters, &rabbit_constraints,
+                                     rabbit_gains[k][0], rabbit_gains[k][1]) == BIPEDPBC_INVALID_ARGUMENT);
+      CHECK(bipedpbc_controller_compute(odd, q, dq, &out) == BIPEDPBC_INVALID_ARGUMENT);
+      CHECK(strcmp(bipedpbc_controller_name(odd), "") == 0);
+    }
+  }
+
+  /* OK means every output is finite: huge states and gains overflow the Lyapunov value first. */
+  const double huge_q[5] = {1e155, -1e155, 1e155, 1e155, 1e155}, huge_dq[5] = {1e155, 1e155, -1e155, 1e155, 1e155};
+  double huge_gain[2][16];
+  int overflowed = 0;
+  for (int k = 0; k < 4; ++k) {
+    for (int i = 0; i < 16; ++i) {
+      huge_gain[0][i] = rabbit_gains[k][0][i] * 1e300;
+      huge_gain[1][i] = rabbit_gains[k][1][i] * 1e300;
+    }
+    for (int g = 0; g < 2; ++g) {
+      const double* g1 = g ? huge_gain[0] : rabbit_gains[k][0];
+      const double* g2 = g ? huge_gain[1] : rabbit_gains[k][1];
+      CHECK(bipedpbc_controller_init(&law, (bipedpbc_law)k, &rabbit_parameters, &rabbit_constraints, g1, g2) ==
+            BIPEDPBC_OK);
+      for (int s = 0; s < 3; ++s) {
+        const double* qs = s == 1 ? huge_q : q;
+        const double* dqs = s == 2 ? huge_dq : dq;
+        memset(&out, 0, sizeof out);
+        const bipedpbc_status st = bipedpbc_controller_compute(&law, qs, dqs, &out);
+        CHECK(st == BIPEDPBC_OK || st == BIPEDPBC_NOT_FINITE);
+        const double* all = &out.u[0];
+        int finite = 1;
+        for (size_t i = 0; i < sizeof out / sizeof(double); ++i) finite &= isfinite(all[i]) != 0;
+        CHECK(st != BIPEDPBC_OK || finite);
+        overflowed += st == BIPEDPBC_NOT_FINITE;
+      }
+    }
+  }
+  CHECK(overflowed > 0); /* the cases above do reach the check */
+
   if (failures) fprintf(stderr, "%d check(s) failed\n", failures);
   else printf("C API: every check holds (storage %u of %d bytes)\n", (unsigned)bipedpbc_controller_size(),
               BIPEDPBC_CONTROLLER_BYTES);

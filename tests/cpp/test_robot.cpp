@@ -94,6 +94,28 @@ TEST(RobotDescription, RoundTripsThroughItsJson) {
   EXPECT_EQ(RobotDescription::from_parameters().parameters(), Parameters::rabbit());
 }
 
+// A link with its CoM at the joint it turns on and no inertia: the three-link walker's swing leg
+// then moves at no kinetic energy. Both model constructors refuse it, naming the cause.
+TEST(RobotModel, RefusesASingularMassMatrix) {
+  RobotDescription three = RobotDescription::load(robot_file("three_link"));
+  EXPECT_NO_THROW(RobotModel<3>{three});
+  three.stance_leg[0].link.com = three.swing_leg[0].link.com = 0.0;
+  try {
+    RobotModel<3> m(three);
+    ADD_FAILURE() << "a singular mass matrix was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("robot 'three_link': the mass matrix is singular"), std::string::npos)
+        << e.what();
+  }
+  Parameters p = Parameters::rabbit();
+  p.femur.com = 0.0;
+  p.femur.inertia = 0.0;
+  EXPECT_NO_THROW(Model{p});  // the femur still carries the tibia round: regular
+  p.torso.com = 0.0;
+  p.torso.inertia = 0.0;  // the torso turns about the hip at no cost
+  EXPECT_THROW(Model{p}, Error);
+}
+
 TEST(RobotDescription, BadFilesAreRefusedWithTheReason) {
   const std::string ok = rabbit_text();
   EXPECT_EQ(message_of(ok), "no error");
@@ -114,7 +136,10 @@ TEST(RobotDescription, BadFilesAreRefusedWithTheReason) {
   EXPECT_NE(message_of(asym).find("legs.swing[0].length = 0.45 differs from legs.stance[0].length = 0.4"),
             std::string::npos)
       << message_of(asym);
-  refused("\"swing_knee\"\n  ]", "\"stance_knee\"\n  ]", "actuated must list every joint: \"swing_knee\" is missing");
+  refused(",\n    \"swing_knee\"\n  ]", "\n  ]", "actuated must list every joint: \"swing_knee\" is missing");
+  refused("\"swing_knee\"\n  ]", "\"swing_knee\", \"stance_hip\"\n  ]", "actuated lists \"stance_hip\" twice");
+  refused("\"name\": \"rabbit\"", "\"name\": \"rab\\nbit\"", "robot name \"rab\\x0abit\" holds a control");
+  refused("\"mass\": 12.0", "\"mass\": 1e300", "torso.mass = 1e+300 is invalid: must be a positive number (kg), at most 1e4");
   refused("\"stance_knee\": \"swing_knee\"", "\"stance_knee\": \"swing_hip\"",
           "relabel.stance_knee = \"swing_hip\": each stance joint must map to the swing joint");
   refused("\"friction\": 0.6", "\"friction\": 0", "friction = 0 is invalid");

@@ -236,7 +236,9 @@ def test_bad_integer_and_boolean_parameters(lib, vrs, inst):
 def test_invalid_parameters_fail_initialization_recoverably(lib, vrs, inst):
     assert lib.fmi2EnterInitializationMode(inst.c) == OK
     for name, value, words in [("ida_pbc.R1", -5.0, "R1"), ("uncertainty.fraction", 1.5, "uncertainty fraction"),
-                               ("control_period", -1e-3, "control_period"), ("q_offset[1]", 3.0, "below the ground")]:
+                               ("control_period", -1e-3, "control_period"), ("q_offset[1]", 3.0, "below the ground"),
+                               ("velocity_scale", -1.0, "velocity_scale must be positive"),
+                               ("velocity_scale", 0.0, "velocity_scale must be positive")]:
         good = get_real(lib, inst, vrs, name)
         assert set_real(lib, inst, vrs, name, value) == OK
         expect_error(lib, inst, lambda: lib.fmi2ExitInitializationMode(inst.c), "fmi2ExitInitializationMode", words)

@@ -203,6 +203,21 @@ def test_robot_flag_takes_a_shipped_name_or_a_description_file(tmp_path):
     assert json.loads((out / "summary.json").read_text())["status"] == "completed"
 
 
+def test_robot_and_gait_that_disagree_are_refused_by_name(tmp_path):
+    """--robot names the plant: one of another size than the gait's robot is refused, never
+    silently replaced by the gait's own robot."""
+    seven = tmp_path / "seven.json"
+    bp.Gait.default("seven_link").save(seven)
+    heavy = json.loads(Path(bp.robots()["rabbit"]).read_text())
+    heavy["torso"]["mass"] = 60.0
+    (tmp_path / "heavy.json").write_text(json.dumps(heavy))
+    for robot in ("rabbit", str(tmp_path / "heavy.json"), "three_link"):
+        for command in ("simulate", "reproduce"):
+            r = run(command, "--robot", robot, "--gait", str(seven), "--out", str(tmp_path / "o"), check=False)
+            assert r.returncode == 2 and f"--robot {robot}" in r.stderr and "does not fit --gait" in r.stderr, r.stderr
+            assert "links" in r.stderr and not (tmp_path / "o").exists()
+
+
 def test_robot_flag_refuses_what_it_cannot_run(tmp_path):
     r = run("draw", "--robot", "seven_link", "--out", str(tmp_path / "x.png"), check=False)
     assert r.returncode == 2 and "robot 'seven_link' has 7 links: draw runs five-link robots only" in r.stderr

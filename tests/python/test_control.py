@@ -423,6 +423,63 @@ def test_stream_writes_the_record_to_npy_files_as_the_run_goes(model, gait, star
         bp.simulate(c, *start, steps=1, stream=tmp_path / "none", record=False)
 
 
+def test_stream_writes_whole_files_or_none(model, gait, start, tmp_path):
+    """A stream that cannot finish (the law raises, a write fails as on a full disk) leaves no
+    file behind, not a truncated .npy nor a .part; a path that is no folder is refused."""
+    import subprocess
+    import sys
+    import textwrap
+
+    c = bp.make_controller("ida-pbc", model, gait)
+    for bad in ("", b"dir", 3):
+        with pytest.raises(ValueError, match="stream must name a folder"):
+            bp.simulate(c, *start, steps=1, stream=bad)
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(ValueError, match="exists and is not a folder"):
+        bp.simulate(c, *start, steps=1, stream=tmp_path / "file")
+
+    gains = bp.controller_gains("pd", gait)
+
+    class Failing(bp.Controller):  # a PD on the outputs that raises after 1.2 s, once a piece is streamed
+        def __init__(self):
+            super().__init__(model, gait, "failing")
+            self.calls = 0
+
+        def torque(self, q, dq):
+            self.calls += 1
+            if self.calls > 1200:
+                raise RuntimeError("law failed")
+            theta, dtheta = self.model.theta(q), float(self.model.theta_gradient(q) @ dq)
+            hd, dhd, _ = self.gait.desired(theta)
+            return -gains["Kp"] @ (q[:4] - hd) - gains["Kd"] @ (dq[:4] - dhd * dtheta)
+
+    with pytest.raises(RuntimeError, match="law failed"):
+        bp.simulate(Failing(), *start, steps=3, stream=tmp_path / "raised")
+    assert list((tmp_path / "raised").iterdir()) == []
+
+    # A write that fails part way (RLIMIT_FSIZE makes it fail as ENOSPC would): the limit lets
+    # the raw rows of every key through and stops the largest .npy at its header's bytes.
+    whole = bp.simulate(c, *start, steps=2, stream=tmp_path / "whole")
+    limit = max(p.stat().st_size for p in (tmp_path / "whole").iterdir()) - 64
+    script = textwrap.dedent(f"""
+        import resource, signal, sys
+        import bipedpbc as bp
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, ({limit}, {limit}))
+        gait = bp.Gait.default()
+        c = bp.make_controller("ida-pbc", bp.Model(gait.parameters), gait)
+        try:
+            bp.simulate(c, steps=2, stream=sys.argv[1])
+        except OSError as e:
+            print("refused:", e.strerror)
+    """)
+    r = subprocess.run([sys.executable, "-c", script, str(tmp_path / "full")], capture_output=True, text=True,
+                       timeout=120)
+    assert "refused: File too large" in r.stdout, r.stdout + r.stderr
+    assert list((tmp_path / "full").iterdir()) == []
+    assert len(whole.t) > 0
+
+
 def test_energy_balance_over_each_hold_interval(hold_run, ref):
     """With u held on [t_k, t_k+1): E(t_k+1) - E(t_k) = u_k . (q_a(t_k+1) - q_a(t_k)) (power u . dq_a),
     to integration tolerance; E from the reference model. Intervals across an impact excluded."""

@@ -141,6 +141,23 @@ def test_run_directories_carry_a_manifest_written_last(tmp_path, model, gait):
     assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temporaries left
 
 
+def test_simulate_manifest_lists_the_figures_and_is_not_written_after_an_interrupt(tmp_path, monkeypatch):
+    from bipedpbc import cli, plots
+
+    out = tmp_path / "run"
+    assert cli.main(["simulate", "--steps", "1", "--out", str(out)]) == 0
+    listed = json.loads((out / "manifest.json").read_text())["files"]
+    assert listed == sorted(p.name for p in out.iterdir() if p.name != "manifest.json")
+    assert any(f.endswith(".png") for f in listed) and "summary.json" in listed
+
+    def interrupted(*args, **kwargs):  # Ctrl-C while the figures are drawn
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(plots, "case_study_figures", interrupted)
+    assert cli.main(["simulate", "--steps", "1", "--out", str(out)]) == 130
+    assert not (out / "manifest.json").exists()  # the folder says it is incomplete
+
+
 def test_every_written_json_is_strict(tmp_path, model, gait):
     out = tmp_path / "run"
     bp.simulate(bp.make_controller("ida-pbc", model, gait), steps=1).save(out)
@@ -200,3 +217,120 @@ def test_ctrl_c_inside_a_simulation_stops_at_once_with_one_line(tmp_path):
 def test_ctrl_c_in_simulate_raises_interrupted_with_the_run_so_far(model, gait, interrupted_run):
     r = interrupted_run(lambda: bp.simulate(bp.make_controller("ida-pbc", model, gait), steps=4000), 0.3)
     assert r.t[-1] > 0.01  # it ran, and stopped long before 4000 steps
+
+
+@pytest.mark.parametrize("keyword, value, words", [
+    ("noise_seed", -1, "noise_seed must be 0 to"), ("steps", 2**31, "steps must be 1 to"),
+    ("steps", 0, "steps must be 1 to"), ("delay_samples", 2**63, "delay_samples must be 0 to"),
+    ("record_every", 0, "record_every must be 1 to"), ("mu", "1", "mu must be a positive number"),
+    ("mu", float("nan"), "mu must be a positive number"), ("mu", -0.5, "mu must be a positive number"),
+    ("velocity", None, "velocity must be one of exact, difference, filtered"),
+    ("velocity", "observer?", "velocity must be one of"), ("record", "yes", "record must be True or False"),
+    ("unilateral_contact", None, "unilateral_contact must be True or False"),
+    ("enforce_friction", 1, "enforce_friction must be True or False"),
+    ("restart_at_samples", "no", "restart_at_samples must be True or False"),
+    ("plant", "x", "plant must be a bp.Model"), ("contact", "x", "contact must be a bipedpbc.mujoco_plant"),
+])
+def test_simulate_keywords_out_of_range_are_one_line_errors(model, gait, keyword, value, words):
+    """What pybind11 would answer with its signature list, or silently take (None as False), is
+    one line naming the keyword."""
+    c = bp.make_controller("pd", model, gait)
+    with pytest.raises((TypeError, ValueError)) as e:
+        bp.simulate(c, **{"steps": 2, keyword: value})
+    text = str(e.value)
+    assert words in text and "\n" not in text and "Invoked with" not in text, text
+
+
+def test_advance_to_refuses_a_time_that_is_not_a_number(model, gait):
+    sim = bp.Simulator(model, bp.make_controller("pd", model, gait), bp.SimulationOptions())
+    sim.reset(*bp.orbit_state(model, gait))
+    with pytest.raises(ValueError, match="advance_to: t must be a number"):
+        sim.advance_to(float("nan"))
+    assert sim.advance_to(0.01).name == "running" and sim.time == pytest.approx(0.01)
+
+
+def _description(robot="three_link", **edit):
+    d = json.loads(Path(bp.robots()[robot]).read_text())
+    for path, value in edit.items():
+        *keys, last = path.split("__")
+        target = d
+        for k in keys:
+            target = target[int(k)] if k.isdigit() else target[k]
+        target[int(last) if last.isdigit() else last] = value
+    return d
+
+
+@pytest.mark.parametrize("edit, words", [
+    (dict(torso__mass=1e300), "torso.mass = 1e+300 is invalid: must be a positive number (kg), at most 1e4"),
+    (dict(legs__stance__0__length=1e300, legs__swing__0__length=1e300), "length = 1e+300 is invalid"),
+    (dict(torso__inertia=1e9), "torso.inertia = 1e+09 is invalid"),
+    (dict(gravity=1e5), "gravity = 100000 is invalid"),
+    (dict(name="three\nlink"), "robot name \"three\\x0alink\" holds a control or non-ASCII character"),
+    (dict(legs__stance__0__joint="hip\x00"), "holds a control or non-ASCII character"),
+    (dict(actuated=["stance_hip", "swing_hip", "swing_hip"]), "actuated lists \"swing_hip\" twice"),
+    (dict(legs__stance__0__com=0.0, legs__swing__0__com=0.0), "the mass matrix is singular"),
+])
+def test_descriptions_out_of_their_range_are_refused_by_field(tmp_path, edit, words):
+    path = tmp_path / "robot.json"
+    path.write_text(json.dumps(_description(**edit)))
+    with pytest.raises(bp.Error) as e:
+        bp.Model.from_file(path)
+    assert words in str(e.value) and "\n" not in str(e.value), str(e.value)
+    assert len(str(e.value)) < 400
+
+
+def test_readers_refuse_an_endless_or_huge_file(tmp_path):
+    with pytest.raises(bp.Error, match="larger than 16 MiB"):
+        bp.RobotDescription.load("/dev/zero")
+    big = tmp_path / "big.json"
+    big.write_bytes(b" " * (17 << 20))
+    with pytest.raises(bp.Error, match="big.json.*larger than 16 MiB"):
+        bp.Gait.load(big)
+
+
+def test_parameters_out_of_their_range_are_refused():
+    p = bp.Parameters.rabbit()
+    p.torso.mass = 1e300
+    with pytest.raises(bp.Error, match="torso.mass = 1e\\+300 is invalid"):
+        bp.Model(p)
+    # Not singular: a femur with its CoM at the hip and no inertia still carries the tibia round.
+    p = bp.Parameters.rabbit()
+    p.femur.com, p.femur.inertia = 0.0, 0.0
+    assert np.linalg.eigvalsh(bp.Model(p).mass_matrix(np.zeros(5)))[0] > 0
+
+
+def test_robot_named_like_a_shipped_one_with_other_links_is_told_so(tmp_path):
+    d = _description(name="rabbit")
+    (tmp_path / "r.json").write_text(json.dumps(d))
+    r = subprocess.run([sys.executable, "-m", "bipedpbc", "simulate", "--robot", str(tmp_path / "r.json"),
+                        "--steps", "1", "--no-figures", "--out", str(tmp_path / "o")], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 2 and "robot 'rabbit' has 3 links, but the shipped rabbit has 5" in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_design_gait_without_gravity_is_one_line(tmp_path):
+    d = _description(gravity=0.0)
+    (tmp_path / "g0.json").write_text(json.dumps(d))
+    r = subprocess.run([sys.executable, "-m", "bipedpbc", "design-gait", "--robot", str(tmp_path / "g0.json"),
+                        "--out", str(tmp_path / "gait.json")], capture_output=True, text=True, timeout=300)
+    assert r.returncode != 0 and "gravity = 0: a walking gait needs gravity > 0" in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr and not (tmp_path / "gait.json").exists()
+
+
+@pytest.mark.parametrize("simulator", ["rigid", "mujoco"])
+def test_ctrl_c_in_a_python_laws_first_torque_is_an_interrupt_with_its_result(model, gait, simulator):
+    """Ctrl-C can land in the first torque() of a Python law (the start's control instant)."""
+    if simulator == "mujoco":
+        pytest.importorskip("mujoco")
+
+    class Interrupted(bp.Controller):
+        def __init__(self):
+            super().__init__(model, gait, "interrupted")
+
+        def torque(self, q, dq):
+            raise KeyboardInterrupt
+
+    with pytest.raises(bp.Interrupted) as e:
+        bp.simulate(Interrupted(), steps=1, simulator=simulator)
+    assert e.value.result.status == "interrupted" and "Ctrl-C" in e.value.result.reason

@@ -85,3 +85,35 @@ def test_ctrl_c_on_the_mujoco_plant_keeps_the_run_so_far(model, gait, interrupte
     r = interrupted_run(lambda: bp.simulate(bp.make_controller("ida-pbc", model, gait), *bp.orbit_state(model, gait),
                                             steps=400, simulator="mujoco"), 0.5)
     assert r.t[-1] > 0.01
+
+
+def test_a_torque_mujoco_cannot_apply_ends_the_run_and_says_so(model, gait, tmp_path, monkeypatch):
+    """MuJoCo zeroes every control beyond 1e10 (and writes MUJOCO_LOG.TXT where the process runs):
+    the plant ends the run instead, naming the torque; no log appears."""
+    monkeypatch.chdir(tmp_path)
+
+    class Huge(bp.Controller):
+        def __init__(self, value):
+            super().__init__(model, gait, "huge")
+            self.value = value
+
+        def torque(self, q, dq):
+            return np.array([0.0, self.value, 0.0, 0.0])
+
+    for value in (1e300, 2e10):
+        r = bp.simulate(Huge(value), steps=2, simulator="mujoco")
+        assert r.status == "solver_failure" and "u2 = " in r.reason and "MuJoCo cannot apply" in r.reason, r.reason
+        assert len(r.steps) == 0
+    ida = bp.make_controller("ida-pbc", model, gait, R1=1e12)
+    r = bp.simulate(ida, steps=2, simulator="mujoco")
+    assert r.status == "solver_failure" and "MuJoCo cannot apply" in r.reason, r.reason
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("bad", [dict(timestep=0), dict(timestep=1e-6), dict(timestep=float("nan")),
+                                 dict(timestep="1"), dict(solref=(1.0,)), dict(solimp="abc"),
+                                 dict(friction=-1.0), dict(foot_radius=float("inf"))])
+def test_bad_contact_settings_are_refused_by_name(bad):
+    (name,) = bad
+    with pytest.raises(ValueError, match=f"mujoco {name} must be"):
+        MujocoContact(**bad)

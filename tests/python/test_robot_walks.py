@@ -111,16 +111,63 @@ def _rabbit_file(tmp_path):
     return path
 
 
-def test_design_gait_reproduces_the_shipped_three_link_gait():
+# design_gait accepts a gait whose largest constraint violation is at most this (gait_design.py).
+ACCEPTED_VIOLATION = 1e-6
+
+
+def _multipliers(model, free, spec, h=1e-6):
+    """The Lagrange multipliers of the cost at `free` over the equality and the active inequality
+    constraints (least squares on central-difference gradients), the relative residual of
+    grad cost = sum_i lambda_i grad g_i, and how many inequalities are active."""
+    e0 = evaluate(model, free, spec)
+    active = np.flatnonzero(e0.ineq < ACCEPTED_VIOLATION)
+    x0 = free.ravel()
+    grad, jac = np.zeros(x0.size), np.zeros((e0.eq.size + active.size, x0.size))
+    for i in range(x0.size):
+        side = []
+        for step in (h, -h):
+            x = x0.copy()
+            x[i] += step
+            side.append(evaluate(model, x.reshape(free.shape), spec))
+        grad[i] = (side[0].cost - side[1].cost) / (2 * h)
+        jac[:, i] = (np.concatenate([side[0].eq, side[0].ineq[active]])
+                     - np.concatenate([side[1].eq, side[1].ineq[active]])) / (2 * h)
+    lam = np.linalg.lstsq(jac.T, grad, rcond=None)[0]
+    return lam, np.linalg.norm(jac.T @ lam - grad) / np.linalg.norm(grad), active.size
+
+
+def test_design_gait_finds_the_shipped_three_link_gait_again():
+    """Run again, the optimizer ends at a gait as good as the shipped one, and the shipped gait is a
+    local optimum it does not leave. Not bit for bit: on this flat optimum SLSQP's stopping point
+    moves with the last bits of numpy's and the CPU's arithmetic (alpha by about 1e-5 between two
+    machines with the same versions), while the cost moves by far less than the tolerance below."""
     shipped = bp.Gait.default("three_link")
     model = bp.RobotModel(shipped.robot)
     spec = spec_of(shipped)
-    gait = design_gait(model, spec, progress=lambda s: None)
-    assert isinstance(gait, bp.RobotGait)
-    np.testing.assert_allclose(gait.alpha, shipped.alpha, atol=1e-6)
-    assert abs(gait.period - spec.period) < 1e-6 and abs(gait.step_length - spec.step_length) < 1e-6
-    assert evaluate(model, np.asarray(gait.alpha)[:, 2:], spec).cost == pytest.approx(
-        json.loads(shipped.design_json)["result"]["cost"], rel=1e-6)
+    free = np.asarray(shipped.alpha)[:, 2:]
+    cost = evaluate(model, free, spec).cost
+    assert cost == pytest.approx(json.loads(shipped.design_json)["result"]["cost"], rel=1e-12)
+
+    # First-order optimality of the shipped gait: the cost's gradient is a combination of the
+    # active constraints' gradients (to the accuracy of SLSQP's stop, about 4e-6 here), with
+    # non-negative weights on the inequalities.
+    lam, residual, inequalities = _multipliers(model, free, spec)
+    assert residual < 1e-4
+    assert np.all(lam[2:] >= 0.0) and inequalities >= 1
+    # The flatness: a gait that meets every constraint to the accepted violation can cost at most
+    # sum |lambda_i| * violation less or more than the optimum (to first order).
+    tol = float(np.abs(lam).sum()) * ACCEPTED_VIOLATION
+    assert tol < 1e-4 * cost  # the bound says something: 7e-6 of the cost for this gait
+
+    redesigned = design_gait(model, spec, progress=lambda s: None)
+    assert isinstance(redesigned, bp.RobotGait)
+    assert abs(redesigned.period - spec.period) < 1e-6 and abs(redesigned.step_length - spec.step_length) < 1e-6
+    failed = {k: c for k, c in verify_gait(model, redesigned, spec).items() if not c["ok"]}
+    assert not failed
+    assert abs(evaluate(model, np.asarray(redesigned.alpha)[:, 2:], spec).cost - cost) <= tol
+
+    restarted = design_gait(model, spec, initial=free, progress=lambda s: None)
+    assert abs(evaluate(model, np.asarray(restarted.alpha)[:, 2:], spec).cost - cost) <= tol
 
 
 def test_bad_gait_files_and_arguments_are_named(tmp_path):

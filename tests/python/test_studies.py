@@ -174,8 +174,17 @@ def test_sweep_on_an_existing_scheduler_gives_the_same_table(small_sweep, tmp_pa
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
+    (out / "notes.txt").write_text("a file of the user's, not of the run\n")
     report = reproduce(out, quick=True, workers=2, say=lambda s: None)
     return out, report
+
+
+def test_reproduce_manifest_lists_exactly_what_the_run_wrote(quick):
+    out, _ = quick
+    listed = json.loads((out / "manifest.json").read_text())["files"]
+    present = sorted(p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file())
+    assert "notes.txt" not in listed and "notes.txt" in present
+    assert listed == [p for p in present if p not in ("notes.txt", "manifest.json")]
 
 
 def test_reproduce_quick_writes_every_promised_file(quick):
@@ -275,6 +284,28 @@ def test_every_json_reproduce_writes_is_strict(quick):
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["complete"] and "report.md" in manifest["files"] and "summary.json" in manifest["files"]
 
+
+def test_summary_paths_are_relative_to_the_results_folder(quick):
+    """A moved results folder still points at its files, and two runs into two folders agree:
+    every string in summary.json that names a file is relative to the folder and names a file in it."""
+    out, _ = quick
+
+    def strings(v):
+        if isinstance(v, dict):
+            for x in v.values():
+                yield from strings(x)
+        elif isinstance(v, list):
+            for x in v:
+                yield from strings(x)
+        elif isinstance(v, str):
+            yield v
+
+    text = (out / "summary.json").read_text()
+    assert str(out) not in text
+    paths = [p for p in strings(json.loads(text)) if p.endswith((".png", ".csv", ".gif", ".npz", ".json"))]
+    assert len(paths) >= 10  # case studies I and II, the real-robot tables and figure, the soft contact's
+    for p in paths:
+        assert not p.startswith("/") and (out / p).is_file(), p
 
 
 def test_report_links_every_figure_and_says_why_a_run_fell(quick):

@@ -63,21 +63,25 @@ typedef struct bipedpbc_output {
   double q_tilde[4], p_tilde[4], w2[4], v_c[4], v_t[4]; /* IDA-PBC only (zero otherwise) */
 } bipedpbc_output;
 
-/* Storage for one law; its content is private. Do not copy it: init another one. */
+/* Storage for one law; its content is private. Do not copy it: init another one. It must be
+ * 16-byte aligned, as this type is by itself: a bipedpbc_controller inside a packed struct, or
+ * storage cast from a byte offset, is refused with INVALID_ARGUMENT by every function. */
 #define BIPEDPBC_CONTROLLER_BYTES 4096
 typedef struct bipedpbc_controller {
   BIPEDPBC_ALIGNED(16) unsigned char bytes[BIPEDPBC_CONTROLLER_BYTES];
 } bipedpbc_controller;
 
 /* Sets up `law` in `storage`: gains are 4 x 4 row-major, SPD (R1, R2 or Kp, Kd). INVALID_ARGUMENT
- * for a null pointer, an unknown law, invalid parameters or constraints, or a non-symmetric gain;
+ * for a null pointer, storage that is not 16-byte aligned, an unknown law, invalid parameters or constraints, or a non-symmetric gain;
  * NOT_FINITE or NOT_POSITIVE_DEFINITE for a bad gain. On failure the storage is not usable. */
 bipedpbc_status bipedpbc_controller_init(bipedpbc_controller* storage, bipedpbc_law law,
                                          const bipedpbc_parameters* parameters,
                                          const bipedpbc_constraints* constraints, const double gain1[16],
                                          const double gain2[16]);
 
-/* The torques at the state (q, dq); NOT_INITIALIZED for storage that no init() accepted. */
+/* The torques at the state (q, dq); NOT_INITIALIZED for storage that no init() accepted,
+ * INVALID_ARGUMENT for misaligned storage or a null pointer, NOT_FINITE when the state is not
+ * finite or any output would not be (out is then left as it was): OK means every field is finite. */
 bipedpbc_status bipedpbc_controller_compute(const bipedpbc_controller* storage, const double q[5],
                                             const double dq[5], bipedpbc_output* out);
 

@@ -39,6 +39,16 @@ struct ParameterProblem {
   explicit operator bool() const noexcept { return field != nullptr; }
 };
 
+// The physical range a description may take (docs/files.md): beyond it the terms of the model
+// overflow or lose every digit (a mass of 1e300 ends in NaN accelerations).
+inline constexpr double kMaxMass = 1e4;      ///< kg, per link
+inline constexpr double kMaxLength = 100.0;  ///< m, per link
+inline constexpr double kMaxInertia = 1e4;   ///< kg m^2, per link about its CoM
+inline constexpr double kMaxGravity = 100.0; ///< m/s^2
+
+/// The first field of a link that breaks its rule; fields names mass, length, com, inertia.
+ParameterProblem check_link(const Link& link, const char* const fields[4]) noexcept;
+
 struct Parameters {
   Link torso{12.0, 0.625, 0.24, 1.33};
   Link femur{6.8, 0.4, 0.11, 0.47};

@@ -2,6 +2,7 @@
 // caller's storage by placement new (no heap).
 #include "bipedpbc/control.h"
 
+#include <cmath>
 #include <cstdint>
 #include <new>
 
@@ -24,11 +25,17 @@ static_assert(sizeof(Slot) <= BIPEDPBC_CONTROLLER_BYTES, "raise BIPEDPBC_CONTROL
 static_assert(alignof(Slot) <= 16 && alignof(control::IdaPbc) <= 16);
 static_assert(static_cast<int>(Status::kNotInitialized) == BIPEDPBC_NOT_INITIALIZED);
 
+// The storage must be as aligned as the laws' Eigen members (the struct's alignas gives that; a
+// packed struct or a byte offset does not): vectorized stores into misaligned storage would fault.
+bool aligned(const void* storage) noexcept {
+  return reinterpret_cast<std::uintptr_t>(storage) % alignof(Slot) == 0;
+}
+
 Slot* slot(bipedpbc_controller* s) noexcept { return reinterpret_cast<Slot*>(s->bytes); }
 const Slot* slot(const bipedpbc_controller* s) noexcept { return reinterpret_cast<const Slot*>(s->bytes); }
 
 const control::Law* law_of(const bipedpbc_controller* storage) noexcept {
-  if (!storage || slot(storage)->ready != kReady) return nullptr;
+  if (!storage || !aligned(storage) || slot(storage)->ready != kReady) return nullptr;
   const Slot* s = slot(storage);
   switch (s->law) {
     case BIPEDPBC_IDA_PBC: return std::launder(reinterpret_cast<const control::IdaPbc*>(s->object));
@@ -51,6 +58,14 @@ void copy4(const VecU& v, double* out) noexcept {
   for (int i = 0; i < kActuated; ++i) out[i] = v[i];
 }
 
+// Every number compute() returns OK for is finite (huge states or gains can overflow the
+// Lyapunov value while the torques stay finite).
+bool finite(const ControlOutput& o) noexcept {
+  return o.u.allFinite() && o.y.allFinite() && o.dy.allFinite() && std::isfinite(o.lyapunov) &&
+         std::isfinite(o.lyapunov_rate) && o.q_tilde.allFinite() && o.p_tilde.allFinite() && o.w2.allFinite() &&
+         o.v_c.allFinite() && o.v_t.allFinite();
+}
+
 }  // namespace
 
 extern "C" {
@@ -58,7 +73,7 @@ extern "C" {
 bipedpbc_status bipedpbc_controller_init(bipedpbc_controller* storage, bipedpbc_law law,
                                          const bipedpbc_parameters* p, const bipedpbc_constraints* c,
                                          const double gain1[16], const double gain2[16]) {
-  if (!storage || !p || !c || !gain1 || !gain2) return BIPEDPBC_INVALID_ARGUMENT;
+  if (!storage || !aligned(storage) || !p || !c || !gain1 || !gain2) return BIPEDPBC_INVALID_ARGUMENT;
   Slot* s = slot(storage);
   s->ready = 0;
   Parameters parameters;
@@ -93,12 +108,14 @@ bipedpbc_status bipedpbc_controller_init(bipedpbc_controller* storage, bipedpbc_
 
 bipedpbc_status bipedpbc_controller_compute(const bipedpbc_controller* storage, const double q[5], const double dq[5],
                                             bipedpbc_output* out) {
+  if (storage && !aligned(storage)) return BIPEDPBC_INVALID_ARGUMENT;
   const control::Law* law = law_of(storage);
   if (!law) return BIPEDPBC_NOT_INITIALIZED;
   if (!q || !dq || !out) return BIPEDPBC_INVALID_ARGUMENT;
   ControlOutput o;
   const Status st = law->compute(Eigen::Map<const VecQ>(q), Eigen::Map<const VecQ>(dq), o);
   if (st != Status::kOk) return static_cast<bipedpbc_status>(st);
+  if (!finite(o)) return BIPEDPBC_NOT_FINITE;
   copy4(o.u, out->u);
   copy4(o.y, out->y);
   copy4(o.dy, out->dy);

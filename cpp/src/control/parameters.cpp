@@ -3,19 +3,18 @@
 #include "bipedpbc/parameters.hpp"
 
 namespace bipedpbc {
-namespace {
 
 ParameterProblem check_link(const Link& l, const char* const fields[4]) noexcept {
-  if (!std::isfinite(l.mass) || l.mass <= 0) return {fields[0], l.mass, "must be a positive number (kg)"};
-  if (!std::isfinite(l.length) || l.length <= 0) return {fields[1], l.length, "must be a positive number (m)"};
+  if (!std::isfinite(l.mass) || l.mass <= 0 || l.mass > kMaxMass)
+    return {fields[0], l.mass, "must be a positive number (kg), at most 1e4"};
+  if (!std::isfinite(l.length) || l.length <= 0 || l.length > kMaxLength)
+    return {fields[1], l.length, "must be a positive number (m), at most 100"};
   if (!std::isfinite(l.com) || l.com < 0 || l.com > l.length)
     return {fields[2], l.com, "must lie on the link, in [0, length]"};
-  if (!std::isfinite(l.inertia) || l.inertia < 0)
-    return {fields[3], l.inertia, "must be a non-negative number (kg m^2)"};
+  if (!std::isfinite(l.inertia) || l.inertia < 0 || l.inertia > kMaxInertia)
+    return {fields[3], l.inertia, "must be a non-negative number (kg m^2), at most 1e4"};
   return {};
 }
-
-}  // namespace
 
 ParameterProblem Parameters::check() const noexcept {
   static constexpr const char* kTorso[] = {"torso.mass", "torso.length", "torso.com", "torso.inertia"};
@@ -24,7 +23,8 @@ ParameterProblem Parameters::check() const noexcept {
   if (const ParameterProblem p = check_link(torso, kTorso)) return p;
   if (const ParameterProblem p = check_link(femur, kFemur)) return p;
   if (const ParameterProblem p = check_link(tibia, kTibia)) return p;
-  if (!std::isfinite(gravity) || gravity < 0) return {"gravity", gravity, "must be a non-negative number (m/s^2)"};
+  if (!std::isfinite(gravity) || gravity < 0 || gravity > kMaxGravity)
+    return {"gravity", gravity, "must be a non-negative number (m/s^2), at most 100"};
   if (!std::isfinite(rotor_inertia) || rotor_inertia < 0)
     return {"rotor.inertia", rotor_inertia, "must be a non-negative number (kg m^2)"};
   if (!std::isfinite(gear_ratio) || gear_ratio <= 0) return {"rotor.gear_ratio", gear_ratio, "must be a positive number"};
