@@ -6,6 +6,8 @@ from __future__ import annotations
 import functools
 import re
 
+import numpy as np
+
 from . import _core
 
 _OVERLOAD = re.compile(r"^\s+\d+\. [\w.]*\((.*)\)(?: -> .*)?$", re.M)
@@ -45,6 +47,27 @@ def _checked(fn, label: str, skip: int):
 _OVERRIDABLE = {"torque", "lyapunov"}
 
 
+def _checked_property(prop: property, label: str) -> property:
+    """prop, whose setter refuses a value of the wrong type in one line (pybind11 would list the
+    setter's signature and the object's repr) and takes only True or False where it holds a bool
+    (pybind11 would take None as False)."""
+    fset = prop.fset
+
+    def set_value(obj, value):
+        if isinstance(prop.fget(obj), bool) and not isinstance(value, (bool, np.bool_)):
+            raise TypeError(f"{label} must be True or False, got {value!r}")
+        try:
+            fset(obj, value)
+        except TypeError as e:
+            if "incompatible function arguments" not in str(e):
+                raise
+            kind = type(prop.fget(obj)).__name__
+            bound = " that its C++ field holds" if isinstance(value, int) else ""
+            raise TypeError(f"{label} must be {'an' if kind[0] in 'aeiou' else 'a'} {kind}{bound}, got {value!r}") from None
+
+    return property(prop.fget, set_value, prop.fdel, prop.__doc__)
+
+
 def install() -> None:
     for name, obj in list(vars(_core).items()):
         if isinstance(obj, type):
@@ -52,7 +75,9 @@ def install() -> None:
                 kind = type(member).__name__
                 if (attr.startswith("_") and attr != "__init__") or attr in _OVERRIDABLE:
                     continue
-                if kind == "instancemethod":
+                if isinstance(member, property) and member.fset is not None:
+                    setattr(obj, attr, _checked_property(member, f"{name}.{attr}"))
+                elif kind == "instancemethod":
                     label = name if attr == "__init__" else f"{name}.{attr}"
                     setattr(obj, attr, _checked(member.__func__, label, 1))
                 elif kind == "staticmethod":

@@ -334,3 +334,19 @@ def test_ctrl_c_in_a_python_laws_first_torque_is_an_interrupt_with_its_result(mo
     with pytest.raises(bp.Interrupted) as e:
         bp.simulate(Interrupted(), steps=1, simulator=simulator)
     assert e.value.result.status == "interrupted" and "Ctrl-C" in e.value.result.reason
+
+
+@pytest.mark.parametrize("attr, value, words", [
+    ("steps", 2**31, "SimulationOptions.steps must be an int that its C++ field holds, got 2147483648"),
+    ("steps", "x", "SimulationOptions.steps must be an int, got 'x'"),
+    ("rtol", "a", "SimulationOptions.rtol must be a float, got 'a'"),
+    ("unilateral_contact", None, "SimulationOptions.unilateral_contact must be True or False, got None"),
+    ("record", 1, "SimulationOptions.record must be True or False, got 1"),
+])
+def test_setters_refuse_wrong_values_in_one_line(attr, value, words):
+    o = bp.SimulationOptions()
+    with pytest.raises(TypeError) as e:
+        setattr(o, attr, value)
+    assert str(e.value) == words
+    o.unilateral_contact = np.bool_(False)
+    assert o.unilateral_contact is False
