@@ -2,6 +2,7 @@
 #include "bipedpbc/robot_gait.hpp"
 
 #include "file_io.hpp"
+#include "mass_check.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -113,6 +114,13 @@ void check_fit(const M& model, const G& g, double tol) {
   if (std::abs(th_plus - g.theta_plus) > tol)
     throw Error("gait does not fit the model: theta of the relabelled pre-impact configuration is " +
                 std::to_string(th_plus) + ", theta_plus is " + std::to_string(g.theta_plus));
+  // The models check M at two configurations; with several links of no inertia M can also lose
+  // rank where they line up, so the gait's own configurations are checked too.
+  for (int i = 0; i <= 20; ++i) {
+    const double theta = g.theta_plus + (g.theta_minus - g.theta_plus) * i / 20.0;
+    detail::require_positive_mass_matrix(model.mass_matrix(manifold_point(model, g, theta).q),
+                                         "gait does not fit the model at theta = " + std::to_string(theta));
+  }
 }
 
 void set_robot(Gait& g, const Model& model) { g.parameters = model.parameters(); }
