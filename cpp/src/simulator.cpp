@@ -189,6 +189,7 @@ void Simulator::reset(const VecQ& q0, const VecQ& dq0) {
     traj_.step.reserve(n); traj_.lyapunov.reserve(n); traj_.hip_x.reserve(n);
   }
   need_reset_ = true;
+  started_ = true;
   if (sample_control(Instant::kStart)) record();
 }
 
@@ -468,6 +469,10 @@ void Simulator::apply_impact() noexcept {
 }
 
 Outcome Simulator::advance_to(double t_target) noexcept {
+  if (!started_) {
+    end(Outcome::kSolverFailure, "run() or advance_to() before reset(): give the start state with reset(q0, dq0) first");
+    return outcome_;
+  }
   const bool zoh = opt_.control_period > 0.0;
   double x[kStateSize];
   while (outcome_ == Outcome::kRunning && t_ < t_target) {

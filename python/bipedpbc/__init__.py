@@ -53,8 +53,10 @@ def robots() -> dict[str, str]:
 
 
 # The shipped gait of each shipped robot (docs/gait.md): designed by `bipedpbc design-gait --robot`.
-SHIPPED_GAITS = {"rabbit": DEFAULT_GAIT_FILE, "three_link": "three_link_T0.6_S0.6.json",
-                 "seven_link": "seven_link_T0.5_S0.4.json"}
+# Name -> path of the file, as robots() gives them: bp.load_gait(bp.SHIPPED_GAITS["rabbit"]) works.
+SHIPPED_GAITS = {robot: str(_resources.files(__name__) / "data" / file) for robot, file in (
+    ("rabbit", DEFAULT_GAIT_FILE), ("three_link", "three_link_T0.6_S0.6.json"),
+    ("seven_link", "seven_link_T0.5_S0.4.json"))}
 
 
 def _default_gait(robot: str | None = None) -> Gait | RobotGait:
@@ -63,9 +65,8 @@ def _default_gait(robot: str | None = None) -> Gait | RobotGait:
     shipped = robots()
     if robot is not None and robot not in shipped:
         raise Error(f"unknown robot {robot!r}: the shipped robots are {', '.join(shipped)}")
-    name = SHIPPED_GAITS[robot or "rabbit"]
-    with _resources.as_file(_resources.files(__name__) / "data" / name) as path:
-        return Gait.load(path) if name == DEFAULT_GAIT_FILE else RobotGait.load(path)
+    path = SHIPPED_GAITS[robot or "rabbit"]
+    return Gait.load(path) if robot in (None, "rabbit") else RobotGait.load(path)
 
 
 def _shipped_gait_of(robot: RobotDescription) -> Gait | RobotGait:

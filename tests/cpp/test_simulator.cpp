@@ -77,6 +77,16 @@ void expect_physically_right(const Trajectory& tr, size_t upto, const VecU& dist
 
 // ------------------------------------------------------------------------ zero-order hold
 
+TEST(Simulator, RunBeforeResetSaysSo) {
+  const auto c = default_ida();
+  Simulator sim(model(), *c, SimulationOptions{});
+  EXPECT_EQ(sim.run(), Outcome::kSolverFailure);
+  EXPECT_NE(sim.reason().find("before reset()"), std::string::npos) << sim.reason();
+  const State x0 = off_orbit_state(model(), gait());
+  sim.reset(x0.q, x0.dq);
+  EXPECT_EQ(sim.advance_to(0.01), Outcome::kRunning);
+}
+
 TEST(Simulator, DefaultOptionsAreTheOneMillisecondHold) {
   const SimulationOptions opt;
   EXPECT_EQ(opt.control_period, 1e-3);

@@ -190,3 +190,9 @@ def test_robot_law_on_seven_links_and_its_errors():
         bp.RobotLaw(robot, "lqr", alpha, -0.2, 0.2, np.eye(6), np.eye(6))
     with pytest.raises(bp.Error, match="theta- must be greater"):
         bp.RobotLaw(robot, "pd", alpha, 0.2, -0.2, np.eye(6), np.eye(6))
+
+
+@pytest.mark.parametrize("name", sorted(bp.robots()))
+def test_shipped_gaits_are_paths_that_load(name):
+    gait = bp.load_gait(bp.SHIPPED_GAITS[name])
+    assert gait.to_json() == bp.Gait.default(name).to_json()

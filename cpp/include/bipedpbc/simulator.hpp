@@ -229,6 +229,7 @@ class Simulator {
       return (c0.cwiseAbs() + s * (c1.cwiseAbs() + s * (c2.cwiseAbs() + s * c3.cwiseAbs()))).maxCoeff();
     }
   } offset_;
+  bool started_ = false;  // reset() has given the start state
   Outcome outcome_ = Outcome::kRunning;
   std::string reason_;
   int solver_flag_ = 0;
