@@ -146,7 +146,6 @@ auto getter(R (Simulator::*f)() const noexcept) {
 /// advance_to in pieces of 50 control periods (stopping at a control instant changes nothing,
 /// tests/cpp/test_simulator.cpp), with the GIL released for each and Ctrl-C checked between.
 Outcome advance(GuardedSimulator& s, double t) {
-  if (std::isnan(t)) throw py::value_error("advance_to: t must be a number (or inf: to the end), got nan");
   const Busy busy(s);
   const SimulationOptions& o = s.options();
   const double piece = 50 * (o.control_period > 0 ? o.control_period : o.output_period);
@@ -398,7 +397,12 @@ void bind_control(py::module_& m) {
              s.reset(vec_q(q0, "q0"), vec_q(dq0, "dq0"));
              rethrow_user_error(s.controller());
            }, "q0"_a, "dq0"_a, "Starts at (q0, dq0) at t = 0, stance foot at world x = 0.")
-      .def("advance_to", &advance, "t"_a,
+      .def("advance_to", [](GuardedSimulator& s, double t) {
+             if (!std::isfinite(t))
+               throw py::value_error("advance_to: t must be a finite time in s (run() goes to the end), got " +
+                                     std::to_string(t));
+             return advance(s, t);
+           }, "t"_a,
            "Integrates until time t or until the run ends; returns the outcome so far. Ctrl-C stops it at a "
            "control instant (KeyboardInterrupt; the state so far stays readable).")
       .def("run", [](GuardedSimulator& s) { return advance(s, std::numeric_limits<double>::infinity()); },

@@ -244,8 +244,9 @@ def test_simulate_keywords_out_of_range_are_one_line_errors(model, gait, keyword
 def test_advance_to_refuses_a_time_that_is_not_a_number(model, gait):
     sim = bp.Simulator(model, bp.make_controller("pd", model, gait), bp.SimulationOptions())
     sim.reset(*bp.orbit_state(model, gait))
-    with pytest.raises(ValueError, match="advance_to: t must be a number"):
-        sim.advance_to(float("nan"))
+    for t in (float("nan"), float("inf"), -float("inf")):
+        with pytest.raises(ValueError, match="advance_to: t must be a finite time"):
+            sim.advance_to(t)
     assert sim.advance_to(0.01).name == "running" and sim.time == pytest.approx(0.01)
 
 

@@ -90,8 +90,11 @@ def main(tries: int, seed: int = 1) -> int:
         where, marker, _ = rng.choice(STAGES)
         delay = rng.uniform(0.0, 0.1) if marker is IMPORTS else rng.uniform(0.0, 0.5)
         with tempfile.TemporaryDirectory() as d:
-            code, err = interrupt(Path(d) / "r", marker, delay)
-            problem = check(code, err, Path(d) / "r")
+            try:
+                code, err = interrupt(Path(d) / "r", marker, delay)
+                problem = check(code, err, Path(d) / "r")
+            except AssertionError as e:  # the run ended before the stage
+                problem = str(e)
         print(f"try {k + 1:3d}: {where:40s} +{delay:.3f} s: {problem or 'ok'}", flush=True)
         if problem:
             failures.append((where, delay, problem))
