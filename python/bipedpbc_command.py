@@ -8,12 +8,12 @@ import sys
 
 
 class _OwnLinesOnly(io.TextIOBase):
-    """stderr after a Ctrl-C: the command's own lines ("bipedpbc ...") reach the terminal; what
-    the libraries print while they unwind (a Dask cluster cut short, asyncio's tasks, ignored
-    exceptions in callbacks) does not."""
+    """stderr after a Ctrl-C: the command's line that says so ("bipedpbc ...: interrupted...")
+    reaches the terminal; what the libraries print while they unwind (a Dask cluster cut short,
+    asyncio's tasks, ignored exceptions in callbacks) does not."""
 
     def __init__(self, fd: int):
-        self.fd, self.pending = fd, ""
+        self.fd, self.pending, self.said = fd, "", False
 
     def writable(self) -> bool:
         return True
@@ -22,31 +22,38 @@ class _OwnLinesOnly(io.TextIOBase):
         self.pending += text
         *lines, self.pending = self.pending.split("\n")
         for line in lines:
-            if line.startswith("bipedpbc"):
+            if line.startswith("bipedpbc") and ": interrupted" in line and not self.said:
                 os.write(self.fd, (line + "\n").encode())
+                self.said = True
         return len(text)
 
 
 def _interrupted(signum, frame):
-    if not _interrupted.seen:
-        _interrupted.seen = True
-        # What unwinds from here (closing the cluster, removing temporaries) is not interrupted
-        # again, and what it prints is not the user's business: C-level writes to fd 2 go to
-        # /dev/null, Python's through the filter to the terminal.
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        sys.stderr.flush()
-        terminal = os.dup(2)
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, 2)
-        os.close(devnull)
-        sys.stderr = _OwnLinesOnly(terminal)
-        files = sys.modules.get("bipedpbc.files")
-        if files is not None:  # a run stops before its manifest even if the interrupt is swallowed
-            files.INTERRUPTED.set()
+    if _interrupted.seen:  # a second Ctrl-C: the first one's unwinding takes too long; stop now
+        print(f"bipedpbc{_command()}: interrupted", file=sys.stderr, flush=True)
+        os._exit(130)
+    _interrupted.seen = True
+    # What unwinds from here (closing the cluster, removing temporaries) prints nothing the user
+    # needs: C-level writes to fd 2 go to /dev/null, Python's through the filter, which lets one
+    # line through.
+    sys.stderr.flush()
+    terminal = os.dup(2)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 2)
+    os.close(devnull)
+    sys.stderr = _OwnLinesOnly(terminal)
+    files = sys.modules.get("bipedpbc.files")
+    if files is not None:  # a run stops before its manifest even if the interrupt is swallowed
+        files.INTERRUPTED.set()
     raise KeyboardInterrupt
 
 
 _interrupted.seen = False
+
+
+def _command() -> str:
+    return f" {sys.argv[1]}" if len(sys.argv) > 1 else ""
+
 signal.signal(signal.SIGINT, _interrupted)  # at import: before the library's imports start
 
 
@@ -64,7 +71,7 @@ def main() -> None:
     # A Ctrl-C that a library swallowed (Dask's start-up can) still ends the command as interrupted.
     if code is None or (_interrupted.seen and code != 130):
         code = 130
-        print(f"bipedpbc{' ' + sys.argv[1] if len(sys.argv) > 1 else ''}: interrupted", file=sys.stderr)
+        print(f"bipedpbc{_command()}: interrupted", file=sys.stderr)
     sys.exit(code)
 
 

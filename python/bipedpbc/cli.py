@@ -10,7 +10,7 @@ import numpy as np
 from . import __version__
 from ._core import (CASE_STUDY_Q_OFFSET, CASE_STUDY_VELOCITY_SCALE, DEFAULT_RATE, MAX_DELAY_SAMPLES, MAX_STEPS, Error,
                     Model, Parameters, RobotDescription, RobotModel, SimulationOptions)
-from .files import json_text, run_folder
+from .files import INTERRUPTED, json_text, run_folder
 from .simulation import CONTROLLERS, REGISTRY, SIMULATORS, Interrupted, gait_file_dof
 
 _DEFAULTS = SimulationOptions()  # the library's simulation defaults, shown in --help
@@ -444,6 +444,9 @@ def main(argv=None) -> int:
     try:
         return args.func(args)
     except (Error, ValueError, OSError, ImportError) as e:
+        if INTERRUPTED.is_set():  # a library failed on the way out of a Ctrl-C it swallowed
+            print(f"bipedpbc {args.command}: interrupted", file=sys.stderr)
+            return 130
         print(f"bipedpbc {args.command}: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as e:  # files already written are whole; the run's manifest is not written

@@ -111,20 +111,21 @@ def run_folder(out_dir: PathLike, settings: Optional[Dict] = None, command: str 
     folder is incomplete while the run writes), and is written again only when the block ends
     normally, last, listing exactly the files written in the block (through this module) under
     the folder, with the version and settings. A block for a folder whose run is already open
-    (simulate's files inside its command's run) adds to that run's manifest, not one of its own."""
+    (simulate's files inside its command's run) adds to that run's manifest, not one of its own.
+    Runs are the process's, not a thread's: any thread's write under an open folder is listed."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     root = out.resolve()
-    with _RUNS_LOCK:
+    with _RUNS_LOCK:  # one look-up and append: two threads opening one folder make one run
         outer = next((r for r in _RUNS if r.root == root), None)
+        if outer is None:
+            run = RunFolder(out, settings, command)
+            run.root = root
+            _RUNS.append(run)
     if outer is not None:
         yield outer
         return
     (out / "manifest.json").unlink(missing_ok=True)
-    run = RunFolder(out, settings, command)
-    run.root = root
-    with _RUNS_LOCK:
-        _RUNS.append(run)
     try:
         yield run
     finally:

@@ -67,6 +67,11 @@ int main(void) {
   heavy.torso.mass = -12.0;
   CHECK(bipedpbc_controller_init(&law, BIPEDPBC_IDA_PBC, &heavy, &rabbit_constraints, R, R) ==
         BIPEDPBC_INVALID_ARGUMENT);
+  bipedpbc_parameters point_torso = rabbit_parameters; /* its CoM at the hip, no inertia: M singular */
+  point_torso.torso.com = 0.0;
+  point_torso.torso.inertia = 0.0;
+  CHECK(bipedpbc_controller_init(&law, BIPEDPBC_IDA_PBC, &point_torso, &rabbit_constraints, R, R) ==
+        BIPEDPBC_NOT_POSITIVE_DEFINITE);
   bipedpbc_constraints backward = rabbit_constraints;
   backward.theta_minus = backward.theta_plus - 0.1;
   CHECK(bipedpbc_controller_init(&law, BIPEDPBC_IDA_PBC, &rabbit_parameters, &backward, R, R) ==

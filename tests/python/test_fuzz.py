@@ -102,8 +102,13 @@ KEYWORDS = ("steps", "control_period", "rtol", "atol", "enforce_friction", "fric
             "record", "restart_at_samples", "torque_limit", "rate_limit", "motor_time_constant", "mu",
             "encoder_resolution", "noise_std", "noise_seed", "delay_samples", "velocity", "velocity_cutoff",
             "record_every", "simulator", "stream", "plant", "contact")
+try:
+    import mujoco  # noqa: F401
+    SIMULATOR_NAMES = ["rigid", "mujoco"]
+except ImportError:  # the mujoco extra is not installed: the rigid plant only
+    SIMULATOR_NAMES = ["rigid"]
 any_value = (st.none() | st.booleans() | st.integers(-2**70, 2**70) | st.floats()
-             | st.sampled_from([0, 1, 2, 1e-3, 0.6, "exact", "filtered", "rigid", "mujoco", "", "x"]) | st.text(max_size=4))
+             | st.sampled_from([0, 1, 2, 1e-3, 0.6, "exact", "filtered", "", "x", *SIMULATOR_NAMES]) | st.text(max_size=4))
 
 
 @FUZZ

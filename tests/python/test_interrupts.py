@@ -37,14 +37,23 @@ STAGES = [
 def interrupt(out: Path, marker: str | None, delay: float) -> tuple[int, str]:
     """Runs reproduce --quick into `out`, sends SIGINT `delay` s after the line starting with
     `marker` (IMPORTS: after the imports began); returns the exit code and stderr."""
+    import tempfile
+    import threading
+
     env = dict(os.environ, PYTHONUNBUFFERED="1")
+    errors = tempfile.TemporaryFile("w+")  # a file, not a pipe: the run's progress bars never block it
     p = subprocess.Popen([EXE, "reproduce", "--quick", "--out", str(out)], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True, env=env)
+                         stderr=errors, text=True, env=env)
+    watchdog = threading.Timer(300, p.kill)  # a stage that never comes ends the try, not the suite
+    watchdog.start()
     try:
         if marker is IMPORTS:
             maps = Path(f"/proc/{p.pid}/maps")
-            while p.poll() is None and "_multiarray_umath" not in maps.read_text():
-                time.sleep(0.002)
+            try:
+                while p.poll() is None and "_multiarray_umath" not in maps.read_text():
+                    time.sleep(0.002)
+            except OSError:  # the process ended while its map was read
+                pass
         else:
             for line in p.stdout:
                 if line.startswith(marker):
@@ -53,20 +62,25 @@ def interrupt(out: Path, marker: str | None, delay: float) -> tuple[int, str]:
                 raise AssertionError(f"reproduce ended before {marker}: {p.wait()}")
         time.sleep(delay)
         p.send_signal(signal.SIGINT)
-        _, err = p.communicate(timeout=180)
+        p.communicate(timeout=180)
     finally:
+        watchdog.cancel()
         if p.poll() is None:
             p.kill()
             p.wait()
-    return p.returncode, err
+        p.stdout.close()
+    with errors:
+        errors.seek(0)
+        return p.returncode, errors.read()
 
 
 def check(code: int, err: str, out: Path) -> str:
     """'' when the interrupt ended the run as it should, else what went wrong."""
-    said = [line for line in err.splitlines() if "interrupted" in line]
+    # Every line of stderr but the sweeps' progress bars (tqdm's "NN%|", drawn before the interrupt).
+    said = [line for line in err.splitlines() if line.strip() and "%|" not in line]
     if code != 130:
         return f"exit code {code}"
-    if "Traceback" in err or len(said) != 1 or not said[0].startswith("bipedpbc reproduce: interrupted"):
+    if len(said) != 1 or not said[0].startswith("bipedpbc reproduce: interrupted"):
         return f"stderr: {err[-2000:]}"
     if (out / "manifest.json").exists():
         return "a manifest after the interrupt"

@@ -153,7 +153,7 @@ def test_design_gait_finds_the_shipped_three_link_gait_again():
     # non-negative weights on the inequalities.
     lam, residual, inequalities = _multipliers(model, free, spec)
     assert residual < 1e-4
-    assert np.all(lam[2:] >= 0.0) and inequalities >= 1
+    assert np.all(lam[2:] >= -1e-6 * np.abs(lam).max()) and inequalities >= 1  # to the gradients' accuracy
     # The flatness: a gait that meets every constraint to the accepted violation can cost at most
     # sum |lambda_i| * violation less or more than the optimum (to first order).
     tol = float(np.abs(lam).sum()) * ACCEPTED_VIOLATION

@@ -65,7 +65,7 @@ typedef struct bipedpbc_output {
 
 /* Storage for one law; its content is private. Do not copy it: init another one. It must be
  * 16-byte aligned, as this type is by itself: a bipedpbc_controller inside a packed struct, or
- * storage cast from a byte offset, is refused with INVALID_ARGUMENT by every function. */
+ * storage cast from a byte offset, is refused (INVALID_ARGUMENT from init and compute, "" from name). */
 #define BIPEDPBC_CONTROLLER_BYTES 4096
 typedef struct bipedpbc_controller {
   BIPEDPBC_ALIGNED(16) unsigned char bytes[BIPEDPBC_CONTROLLER_BYTES];
@@ -73,7 +73,8 @@ typedef struct bipedpbc_controller {
 
 /* Sets up `law` in `storage`: gains are 4 x 4 row-major, SPD (R1, R2 or Kp, Kd). INVALID_ARGUMENT
  * for a null pointer, storage that is not 16-byte aligned, an unknown law, invalid parameters or constraints, or a non-symmetric gain;
- * NOT_FINITE or NOT_POSITIVE_DEFINITE for a bad gain. On failure the storage is not usable. */
+ * NOT_FINITE or NOT_POSITIVE_DEFINITE for a bad gain, NOT_POSITIVE_DEFINITE for a robot whose mass
+ * matrix is singular. On failure the storage is not usable. */
 bipedpbc_status bipedpbc_controller_init(bipedpbc_controller* storage, bipedpbc_law law,
                                          const bipedpbc_parameters* parameters,
                                          const bipedpbc_constraints* constraints, const double gain1[16],

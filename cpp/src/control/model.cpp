@@ -8,6 +8,8 @@
 // congruence()); every public function evaluates trig() once; small fixed loops carry
 // `#pragma GCC unroll` (honoured by GCC and Clang), which roughly halves their cost.
 #include "bipedpbc/model.hpp"
+
+#include "bipedpbc/factorizations.hpp"
 #include "bipedpbc/math.hpp"
 
 #include <algorithm>
@@ -25,6 +27,14 @@ enum Phi { kStanceTibia = 0, kStanceFemur, kTorso, kSwingFemur, kSwingTibia };
 Status Model::init(const Parameters& parameters) noexcept {
   if (parameters.check()) return Status::kInvalidArgument;
   setup(parameters);
+  // As the throwing constructor (mass_check.hpp): a link with no inertia about the joint it turns
+  // on leaves M singular and no dynamics defined. The largest diagonal over the smallest pivot of
+  // M = L D L' bounds its condition from below: beyond 1e12 the robot is refused.
+  for (const VecQ& q : {VecQ::Zero().eval(), VecQ::LinSpaced(-0.7, 0.9).eval()}) {
+    const MatQ M = mass_matrix(q);
+    Ldlt<kDof> f;
+    if (!ldlt(M, f) || f.inv_d.maxCoeff() * M.diagonal().maxCoeff() > 1e12) return Status::kNotPositiveDefinite;
+  }
   return Status::kOk;
 }
 
