@@ -196,10 +196,8 @@ def simulate(controller: Union[Controller, RobotController], q0=None, dq0=None, 
             raise TypeError(f"simulate: {name} must be an integer, got {value!r}")
         if not lo <= value <= hi:
             raise Error(f"simulate: {name} must be {lo} to {hi}, got {value}")
-    for name, value in (("enforce_friction", enforce_friction), ("unilateral_contact", unilateral_contact),
-                        ("record", record), ("restart_at_samples", restart_at_samples)):
-        if not isinstance(value, (bool, np.bool_)):
-            raise TypeError(f"simulate: {name} must be True or False, got {value!r}")
+    # enforce_friction, unilateral_contact, record, restart_at_samples: their SimulationOptions
+    # setters take only True or False (_arguments.py).
     if mu is not None and (isinstance(mu, bool) or not isinstance(mu, (int, float, np.number))
                            or not np.isfinite(mu) or mu <= 0):
         raise ValueError(f"simulate: mu must be a positive number (or None: not enforced), got {mu!r}")
